@@ -21,7 +21,7 @@ Example::
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -236,6 +236,26 @@ class FirmwareFleet:
         self._last_rx = int(result)
         return result == 0
 
+    def receive_packets(self, robots: Sequence[int], packet: bytes, now_s: float) -> int:
+        """:meth:`receive_packet` of the same packet for several robots (one team's modem).
+
+        Returns:
+            How many of them took a valid command; :meth:`receive_result` tells about the last.
+        """
+        data = bytes(packet)
+        size = len(data)
+        tick = self.command_tick(now_s)
+        law, fleet, receive, last = self._law, self._robots, lib.kfw_radio_receive, self.n_robots
+        taken = 0
+        result = self._last_rx
+        for robot in robots:
+            if not 0 <= robot < last:
+                raise IndexError(f"robot index must be in 0..{last - 1}, not {robot}")
+            result = int(receive(law, fleet + robot, data, size, tick))
+            taken += result == 0
+        self._last_rx = result
+        return taken
+
     def receive_result(self) -> str:
         """Why the last :meth:`receive_packet` took or did not take a command (:data:`RX_RESULTS`)."""
         return RX_RESULTS[self._last_rx]
@@ -306,6 +326,62 @@ class FirmwareFleet:
                                       self._pointer("gyro", gyro), self.step_tick(now_s),
                                       self._pointer("out", out))
         return out
+
+    def bind_bodies(self, records: np.ndarray, forces: np.ndarray, wheel_matrix: np.ndarray,
+                    wheel_radius_m: float, reduction_ratio: float,
+                    traction_limit_n: float) -> Callable[[float], None]:
+        """The whole robot loop of a simulator step, bound to the simulator's arrays.
+
+        Returns ``drive(now_s)``, which in ONE C call (``kfw_sim_fleet_step_bodies``) reads
+        every robot's rigid-body state from ``records`` and writes the force and torque on it
+        into ``forces``: each wheel's no-slip speed from the body velocity (Eq. 1 divided by
+        the wheel radius, times the reduction) and the gyro, the control step (as :meth:`step`),
+        the motor model (as :meth:`step_forces`), the traction limit, the wheel forces summed on
+        the body (F = A^T f, Eq. 3) and turned into the world frame. It equals
+        ``sim.physics.PhysicsWorld.step(step_forces(wheel_speeds() * reduction, gyro(), now))``
+        up to rounding; :meth:`sim.physics.PhysicsWorld.step_driven` calls it.
+
+        Args:
+            records: float64 C-contiguous, at least ``n_robots`` rows of (angle, x, y, vx, vy,
+                omega), world frame (``PhysicsWorld.driven_arrays``); read on every call.
+            forces: float64 C-contiguous and writable, at least ``n_robots`` rows of (fx, fy,
+                torque); rows ``0..n_robots-1`` are written on every call.
+            wheel_matrix: (4, 3) rows (d_x, d_y, moment arm) of the robot's wheels.
+            wheel_radius_m, reduction_ratio: the wheel and gearbox, as the simulator uses them.
+            traction_limit_n: the largest force a wheel transmits to the floor.
+
+        Raises:
+            ValueError: on arrays of the wrong type, shape or layout.
+        """
+        for name, array, columns in (("records", records, 6), ("forces", forces, 3)):
+            if not (type(array) is np.ndarray and array.dtype == np.float64
+                    and array.flags.c_contiguous and array.ndim == 2
+                    and array.shape[1] == columns and array.shape[0] >= self.n_robots):
+                raise ValueError(f"{name} must be a C-contiguous float64 array with at least "
+                                 f"{self.n_robots} rows of {columns}")
+        if not forces.flags.writeable:
+            raise ValueError("forces must be writable")
+        matrix = np.asarray(wheel_matrix, dtype=float)
+        if matrix.shape != (4, 3):
+            raise ValueError(f"wheel_matrix must have shape (4, 3), not {matrix.shape}")
+        body = ffi.new("kfw_sim_body *")
+        body.wheel_matrix = matrix.tolist()
+        body.wheel_radius_m = float(wheel_radius_m)
+        body.reduction_ratio = float(reduction_ratio)
+        body.traction_limit_n = float(traction_limit_n)
+        records_in = ffi.from_buffer("double[]", records)
+        forces_out = ffi.from_buffer("double[]", forces, require_writable=True)
+        step = lib.kfw_sim_fleet_step_bodies
+        law, robots, count, motor = self._law, self._robots, self.n_robots, self._motor
+        ticks_per_s = self._ticks_per_s
+
+        def drive(now_s: float) -> None:
+            # step_tick(now_s), inlined: this runs 500 times per simulated second.
+            step(law, robots, count, motor, body, records_in,
+                 math.floor(now_s * ticks_per_s + 0.5) & 0xFFFFFFFF, forces_out)
+
+        drive.keep_alive = (body, records, forces)  # the C pointers borrow these
+        return drive
 
     # --- inspection (tests, plots) -----------------------------------------------------------
 

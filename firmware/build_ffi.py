@@ -80,6 +80,13 @@ void kfw_sim_fleet_step(const kfw_law *law, kfw_robot *robots, size_t count,
 void kfw_sim_fleet_step_forces(const kfw_law *law, kfw_robot *robots, size_t count,
                                const kfw_plant_motor *motor, const double *motor_omega,
                                const double *gyro_radps, uint32_t tick, double *force);
+typedef struct {
+    double wheel_matrix[4][3]; double wheel_radius_m; double reduction_ratio;
+    double traction_limit_n;
+} kfw_sim_body;
+void kfw_sim_fleet_step_bodies(const kfw_law *law, kfw_robot *robots, size_t count,
+                               const kfw_plant_motor *motor, const kfw_sim_body *body,
+                               const double *records, uint32_t tick, double *forces);
 """
 
 _SOURCES = ["src/kfw_radio.c", "src/kfw_control.c", "src/kfw_default_config.c", "sim/kfw_sim.c"]

@@ -27,6 +27,7 @@ stores the exception instead and :meth:`PhysicsWorld.step` raises it.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -185,7 +186,6 @@ class PhysicsWorld:
 
         n = self.n_robots
         self._n_bodies = n + 2  # robots, ball, and the static body that holds the walls
-        self._read_buffer = batch.Buffer()
         # Preallocated arrays and views keep the hot path to a handful of numpy calls.
         self._forces = np.zeros((self._n_bodies, 3))  # fx, fy, torque per body (world frame)
         self._write_buffer = batch.Buffer()
@@ -196,9 +196,16 @@ class PhysicsWorld:
         self._body_forces = np.zeros((n, 3))  # Fx, Fy, N in the body frame (Eq. 3)
         self._body_force_complex = self._body_forces[:, 0:2].view(np.complex128)[:, 0]
         self._body_torques = self._body_forces[:, 2]
-        self._records = np.zeros((self._n_bodies, 6))
+        # Chipmunk writes every body's record straight into this array. pymunk grows (realloc)
+        # a buffer that becomes full, which must never happen to numpy's memory: one spare row
+        # keeps it from filling (no body is added after construction), checked once here.
+        self._record_storage = np.zeros((self._n_bodies + 1, 6))
+        self._records = self._record_storage[:self._n_bodies]
+        self._read_buffer = batch.Buffer()
+        self._read_buffer.set_float_buf(self._record_storage)
         self._rotation = np.ones(n, dtype=np.complex128)  # exp(i heading) per robot
         self._check_body_order()
+        self._check_records_in_place()
 
         self._ball_spin = (0.0, 0.0)  # rolling velocity (spin x radius), m/s
         self._armed: dict[int, float] = {}
@@ -284,6 +291,17 @@ class PhysicsWorld:
     def _install_callbacks(self) -> None:
         self._space.on_collision(BALL_COLLISION_TYPE, ROBOT_COLLISION_TYPE,
                                  begin=self._begin_callback, pre_solve=self._pre_solve_callback)
+
+    def _check_records_in_place(self) -> None:
+        """Fail loudly if pymunk's batch reader does not write into ``_records`` in place."""
+        bodies = [*self._robot_bodies, self._ball_body]
+        for k, body in enumerate(bodies):
+            body.position = (0.25 * k + 0.125, -0.5)
+        self._refresh()
+        expected = np.array([[0.25 * k + 0.125, -0.5] for k in range(len(bodies))])
+        if not np.array_equal(self._records[:len(bodies), _X:_Y + 1], expected):
+            raise RuntimeError("pymunk did not write the body records in place (its batch "
+                               "buffer moved); sim/physics.py does not support this pymunk")
 
     def _check_body_order(self) -> None:
         # The batch API reads and writes bodies in Chipmunk's own order; ours must match it.
@@ -396,8 +414,7 @@ class PhysicsWorld:
     def _refresh(self) -> None:
         buffer = self._read_buffer
         buffer.clear()
-        batch.get_space_bodies(self._space, _READ_FIELDS, buffer)
-        self._records = np.frombuffer(buffer.float_buf()).reshape(self._n_bodies, 6)
+        batch.get_space_bodies(self._space, _READ_FIELDS, buffer)  # into self._records
         angles = self._records[:self.n_robots, _A]
         np.cos(angles, out=self._rotation.real)
         np.sin(angles, out=self._rotation.imag)
@@ -524,6 +541,19 @@ class PhysicsWorld:
         if not 0 <= level < len(limits):
             raise ValueError(f"dribbler level must be in 0..{len(limits) - 1}, got {level}")
         self._dribbler_level[robot] = int(level)
+
+    def set_actuators(self, robot: int, kick_speed_mps: float, dribbler_level: int) -> None:
+        """:meth:`arm_kick` (or disarm if the speed is 0 or less) and :meth:`set_dribbler` at once."""
+        if not 0 <= robot < self.n_robots:
+            raise ValueError(f"robot index must be in 0..{self.n_robots - 1}, got {robot}")
+        levels = len(self.config.dribbler.max_force_n)
+        if not 0 <= dribbler_level < levels:
+            raise ValueError(f"dribbler level must be in 0..{levels - 1}, got {dribbler_level}")
+        if kick_speed_mps > 0.0:
+            self._armed[robot] = float(kick_speed_mps)
+        elif self._armed:
+            self._armed.pop(robot, None)
+        self._dribbler_level[robot] = int(dribbler_level)
 
     def _fire(self, robot: int, speed_mps: float) -> None:
         speed = min(max(float(speed_mps), 0.0), self.config.kicker.max_speed_mps)
@@ -658,7 +688,44 @@ class PhysicsWorld:
         # Body frame to world frame: multiply (Fx + i Fy) by exp(i heading).
         np.multiply(self._body_force_complex, self._rotation, out=self._force_complex)
         np.copyto(self._torques, self._body_torques)
+        self._step_world()
 
+    @property
+    def traction_limit_n(self) -> float:
+        """The largest force one wheel transmits to the floor, ``mu m g / 4`` (N)."""
+        return self._traction_limit
+
+    def driven_arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arrays a robot driver for :meth:`step_driven` reads and writes, in place.
+
+        Returns:
+            ``(records, forces)``: ``records`` (bodies x 6) holds every body's angle, x, y, vx,
+            vy and angular velocity in the world frame, robots first (0..n-1) in
+            :meth:`robot_index` order, and is refreshed after every step; ``forces`` (bodies x
+            3) takes each robot's world-frame force and torque (rows 0..n-1) for the next step.
+            Both stay the same objects for the life of this world.
+        """
+        return self._records, self._forces
+
+    def step_driven(self, drive: Callable[[float], None]) -> None:
+        """Advance one step with the robots' forces computed by ``drive`` instead of passed in.
+
+        ``drive(time_s)`` must write each robot's world-frame force and torque into rows
+        ``0..n-1`` of the ``forces`` array of :meth:`driven_arrays`, from the body states in
+        ``records``: the C firmware's fused robot loop
+        (:meth:`firmware.binding.FirmwareFleet.bind_bodies`) does sensors, control law, motors,
+        traction limit and Eq. 3 there in one call. The same traction limit and frame change
+        as :meth:`step` apply; the rest of the step is identical.
+        """
+        if self._broken is not None:
+            raise PhysicsCallbackError("an earlier step failed inside a pymunk callback; "
+                                       "create a new PhysicsWorld") from self._broken
+        drive(self.step_count * self.dt)
+        self._step_world()
+
+    def _step_world(self) -> None:
+        """The rest of a step once the robots' forces are set: ball, dribbler, pymunk, kicker."""
+        n = self.n_robots
         rec = self._records
         ball = self.config.ball
         bvx, bvy = float(rec[n, _VX]), float(rec[n, _VY])

@@ -208,6 +208,15 @@ class Simulator:
         self._kick_levels = self.params.kicker.power_levels
         self._takes_packets = hasattr(self.controller, "receive_packet")
         self._fused = getattr(self.controller, "step_forces", None)
+        self._drive = None
+        if hasattr(self.controller, "bind_bodies"):
+            # The C firmware's fused robot loop: sensors, control law, motors and Eq. 3 for
+            # every robot in one C call per step, reading and writing the physics' own arrays.
+            records, forces = self.physics.driven_arrays()
+            self._drive = self.controller.bind_bodies(
+                records, forces, self.physics.config.robot.wheel_matrix,
+                self.physics.config.robot.wheel_radius_m, self._reduction,
+                self.physics.traction_limit_n)
         self._forces = np.zeros((self.n_robots, 4))
         self._advanced = 0  # frames whose physics ran (== self.frame unless advance() was used)
         self.stats = SimStats()
@@ -300,19 +309,23 @@ class Simulator:
         controller = self.controller
         touches = self._touches
         fused = self._fused
+        drive = self._drive
         steps = 0
         # Step while the next step would not overshoot the frame's end by more than half a step:
         # 8 or 9 steps of 2 ms per 16.7 ms frame, on average exactly 60 frames a second.
         while physics.time_s + 0.5 * self._dt < end:
-            t = physics.time_s
-            motor_omega = physics.wheel_speeds() * self._reduction
-            if fused is not None:
-                # The C firmware and the C motor model in one call (same equations).
-                forces = fused(motor_omega, physics.gyro(), t, out=self._forces)
+            if drive is not None:
+                physics.step_driven(drive)  # the whole robot loop in C (same equations)
             else:
-                duty = controller.step(motor_omega, physics.gyro(), t)
-                forces = self.motor.wheel_force(duty, motor_omega)
-            physics.step(forces)
+                t = physics.time_s
+                motor_omega = physics.wheel_speeds() * self._reduction
+                if fused is not None:
+                    # The C firmware and the C motor model in one call (same equations).
+                    forces = fused(motor_omega, physics.gyro(), t, out=self._forces)
+                else:
+                    duty = controller.step(motor_omega, physics.gyro(), t)
+                    forces = self.motor.wheel_force(duty, motor_omega)
+                physics.step(forces)
             for touch in physics.touches:
                 touches.append((TEAMS[touch.team_index], touch.robot_id))
                 if touch.kind == "kick":
@@ -328,16 +341,18 @@ class Simulator:
         indices, commands = [], []
         for team, packet in radio:
             self.stats.radio_packets += 1
+            team_indices = []
             for number, command in self.radio.receive(team, packet, now):
                 if not 1 <= number <= self.n_per_team:
                     continue  # a slot for a robot that is not on this field
                 index = self.index(team, number - 1)
-                if self._takes_packets:
-                    # The firmware decodes the bytes itself, errors and all.
-                    self.controller.receive_packet(index, self.radio.last_bytes, now)
-                indices.append(index)
+                team_indices.append(index)
                 commands.append(command)
                 self._actuate(index, command)
+            if self._takes_packets and team_indices:
+                # The firmware decodes the bytes itself, errors and all.
+                self.controller.receive_packets(team_indices, self.radio.last_bytes, now)
+            indices += team_indices
         self.stats.commands_taken += len(indices)
         if indices and not self._takes_packets:
             # One call for every robot: the control law is vectorised over robots.
@@ -348,12 +363,9 @@ class Simulator:
 
     def _actuate(self, index: int, command: RobotCommand) -> None:
         """The kicker and dribbler: actuators outside the control law."""
-        physics = self.physics
-        if command.kick_mode == 1 and command.kick_power > 0:
-            physics.arm_kick(index, self._kick_top_mps * command.kick_power / self._kick_levels)
-        else:
-            physics.disarm_kick(index)
-        physics.set_dribbler(index, min(max(command.dribble_mode, 0), 3))
+        kick = (self._kick_top_mps * command.kick_power / self._kick_levels
+                if command.kick_mode == 1 and command.kick_power > 0 else 0.0)
+        self.physics.set_actuators(index, kick, min(max(command.dribble_mode, 0), 3))
 
     def _emit(self, time_s: float) -> FrameOutput:
         state = self.physics.state()

@@ -108,3 +108,41 @@ void kfw_sim_fleet_step_forces(const kfw_law *law, kfw_robot *robots, size_t cou
         }
     }
 }
+
+void kfw_sim_fleet_step_bodies(const kfw_law *law, kfw_robot *robots, size_t count,
+                               const kfw_plant_motor *motor, const kfw_sim_body *body,
+                               const double *records, uint32_t tick, double *forces)
+{
+    const double limit = body->traction_limit_n;
+    const double per_radian = body->reduction_ratio / body->wheel_radius_m;
+    size_t n;
+    int j;
+    for (n = 0; n < count; ++n) {
+        const double *rec = records + 6u * n;
+        double c = cos(rec[0]), s = sin(rec[0]);
+        /* World velocity into the body frame: multiply by exp(-i heading). */
+        double bvx = rec[3] * c + rec[4] * s;
+        double bvy = rec[4] * c - rec[3] * s;
+        double omega = rec[5];
+        double motor_omega[4];
+        double fx = 0.0, fy = 0.0, torque = 0.0;
+        float duty[4];
+        for (j = 0; j < 4; ++j) {
+            const double *row = body->wheel_matrix[j];
+            motor_omega[j] = (bvx * row[0] + bvy * row[1] + omega * row[2]) * per_radian;
+        }
+        step_one(law, &robots[n], motor_omega, omega, tick, duty);
+        for (j = 0; j < 4; ++j) {
+            const double *row = body->wheel_matrix[j];
+            double f = clip(kfw_plant_wheel_force(motor, (double)duty[j], motor_omega[j]),
+                            -limit, limit);
+            fx += f * row[0];
+            fy += f * row[1];
+            torque += f * row[2];
+        }
+        /* Body frame to world frame: multiply by exp(i heading). */
+        forces[3u * n] = fx * c - fy * s;
+        forces[3u * n + 1u] = fx * s + fy * c;
+        forces[3u * n + 2u] = torque;
+    }
+}

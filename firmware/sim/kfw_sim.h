@@ -48,4 +48,22 @@ void kfw_sim_fleet_step_forces(const kfw_law *law, kfw_robot *robots, size_t cou
                                const kfw_plant_motor *motor, const double *motor_omega,
                                const double *gyro_radps, uint32_t tick, double *force);
 
+/* The rigid bodies' side of one 2 ms step (sim/physics.py: wheel_speeds, step), in double. */
+typedef struct {
+    double wheel_matrix[4][3];  /* rows (d_x, d_y, moment arm) of Eq. 2, body frame, m */
+    double wheel_radius_m;
+    double reduction_ratio;     /* motor turns per wheel turn */
+    double traction_limit_n;    /* |wheel force| <= mu m g / 4 */
+} kfw_sim_body;
+
+/* The whole robot loop of one step for every robot, from the rigid bodies' state to the forces
+ * on them: sense (each wheel's no-slip speed from the body velocity, Eq. 1 / r, and the gyro),
+ * control (kfw_control_step), motors (kfw_plant_wheel_force), traction clip, wheel forces to the
+ * body (F = A^T f, Eq. 3) and body frame to world frame.
+ *   records: count rows of pymunk.batch's (angle, x, y, vx, vy, omega), world frame;
+ *   forces:  count rows of (fx, fy, torque), world frame, written. */
+void kfw_sim_fleet_step_bodies(const kfw_law *law, kfw_robot *robots, size_t count,
+                               const kfw_plant_motor *motor, const kfw_sim_body *body,
+                               const double *records, uint32_t tick, double *forces);
+
 #endif

@@ -225,3 +225,44 @@ def test_bad_inputs_are_named():
     # Non-contiguous or integer input is converted, not refused.
     omega = np.zeros((2, 8))[:, ::2]
     assert fleet.step(omega, np.zeros(2, dtype=int), 0.0).shape == (2, 4)
+
+
+def test_bind_bodies_is_sensing_step_forces_and_eq_3_in_the_world_frame():
+    """The fused robot loop the simulator runs (one C call) against the same chain in numpy:
+    wheel speeds from the body velocity (Eq. 1 / r, times the reduction), step_forces, the
+    traction clip, F = A^T f (Eq. 3) and the rotation from the body into the world frame."""
+    from sim.physics_config import PhysicsConfig
+
+    robot = PhysicsConfig().robot
+    matrix, radius, reduction = robot.wheel_matrix, robot.wheel_radius_m, 7.916
+    traction = 3.0  # below the motor model's own limit (3.54 N), so this clip acts too
+    rng = np.random.default_rng(33)
+    n = 50
+    fused, reference = FirmwareFleet(PARAMS, n), FirmwareFleet(PARAMS, n)
+    commands = _random_commands(rng, n)
+    fused.set_commands(*commands, 0.0)
+    reference.set_commands(*commands, 0.0)
+    records = np.zeros((n + 2, 6))  # two extra rows (the ball, the walls) are not touched
+    forces = np.full((n + 2, 3), 7.0)
+    drive = fused.bind_bodies(records, forces, matrix, radius, reduction, traction)
+    for k in range(1, 8):
+        records[:n] = np.column_stack([
+            rng.uniform(-20.0, 20.0, n),  # accumulated heading, several turns
+            rng.uniform(-3.0, 3.0, (n, 2)), rng.uniform(-3.0, 3.0, (n, 2)),
+            rng.uniform(-6.0, 6.0, n)])
+        heading, vx, vy, omega = records[:n, 0], records[:n, 3], records[:n, 4], records[:n, 5]
+        c, s = np.cos(heading), np.sin(heading)
+        body = np.column_stack([vx * c + vy * s, vy * c - vx * s, omega])
+        wheel = np.clip(reference.step_forces(body @ matrix.T / radius * reduction, omega,
+                                              k * 0.002), -traction, traction)
+        f = wheel @ matrix
+        expected = np.column_stack([f[:, 0] * c - f[:, 1] * s, f[:, 0] * s + f[:, 1] * c, f[:, 2]])
+        drive(k * 0.002)
+        np.testing.assert_allclose(forces[:n], expected, rtol=1e-9, atol=1e-9)
+    assert np.all(forces[n:] == 7.0)
+    assert np.any(np.abs(wheel) == traction)  # the clip was exercised
+    with pytest.raises(ValueError, match="records must be a C-contiguous float64 array"):
+        fused.bind_bodies(np.zeros((n, 5)), forces, matrix, radius, reduction, traction)
+    with pytest.raises(ValueError, match="forces must be writable"):
+        forces.flags.writeable = False
+        fused.bind_bodies(records, forces, matrix, radius, reduction, traction)

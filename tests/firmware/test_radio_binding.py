@@ -131,3 +131,18 @@ def test_packet_commands_start_the_failsafe_clock():
     assert not fleet.failsafe[0]
     fleet.step(zeros_w, zeros_g, 0.118)  # tick 59 = ceil(8.33) + 50
     assert fleet.failsafe[0]
+
+
+def test_one_packet_for_a_whole_team_equals_robot_by_robot():
+    """receive_packets (the simulator's per-team call) takes exactly what receive_packet takes."""
+    rng = np.random.default_rng(8)
+    one_by_one, teams, _ = _fleet()
+    together, _, _ = _fleet()
+    for cycle in range(10):
+        packet = encode_packet(Team.YELLOW, cycle, [_random_command(rng) for _ in range(5)])
+        taken = sum(one_by_one.receive_packet(k, packet, cycle / 60.0) for k in range(10))
+        assert together.receive_packets(range(10), packet, cycle / 60.0) == taken == 5
+        np.testing.assert_array_equal(together.commands, one_by_one.commands)
+    assert together.receive_result() == one_by_one.receive_result() == "accepted"
+    with pytest.raises(IndexError, match="robot index must be in 0..9"):
+        together.receive_packets([3, 10], packet, 0.0)

@@ -278,3 +278,27 @@ def test_the_c_firmware_and_the_numpy_model_drive_the_robots_alike():
     for a, b in zip(worlds[0].robots, worlds[1].robots):
         assert math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < 1e-3, (a, b)
         assert abs(math.remainder(a.heading_rad - b.heading_rad, math.tau)) < 1e-2
+
+
+def test_the_fused_c_robot_loop_steps_exactly_like_the_step_by_step_path():
+    """The firmware's one-call robot loop (the default) and the same firmware called through
+    wheel_speeds / step_forces / PhysicsWorld.step agree to rounding over two seconds of
+    driving, turning, kicking and dribbling."""
+    worlds = []
+    for fused in (True, False):
+        sim = Simulator(SimConfig(referee=None), seed=5)
+        if not fused:
+            sim._drive = None
+        sim.place_ball(-1.2, 0.0)
+        commands = {i: RobotCommand(0.4 + 0.3 * i, 0.5 * i, 1.0 - 0.4 * i,
+                                    kick_mode=1, kick_power=8, dribble_mode=i % 4)
+                    for i in range(5)}
+        for frame in range(120):
+            sim.step(packets_for(Team.BLUE, commands, frame)
+                     + packets_for(Team.YELLOW, commands, frame))
+        worlds.append(sim.world())
+        assert sim.stats.physics_steps == 1000
+    for a, b in zip(worlds[0].robots, worlds[1].robots):
+        assert math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < 1e-9, (a, b)
+    assert math.hypot(worlds[0].ball.x_m - worlds[1].ball.x_m,
+                      worlds[0].ball.y_m - worlds[1].ball.y_m) < 1e-9
