@@ -113,6 +113,78 @@ def bench_fuzz(count: int, seed: int = 0) -> dict:
             "per_second": round(count / elapsed), "rejected": rejected}
 
 
+def read_cpu_times(path: str = "/proc/stat") -> tuple[float, float] | None:
+    """(steal, total) CPU time of the whole machine in seconds, from Linux's ``/proc/stat``.
+
+    ``steal`` is the time the hypervisor ran something else while this virtual machine's CPUs
+    wanted to run (the 8th number of the ``cpu`` line, in USER_HZ = 100 ticks a second). None if
+    the file is missing or unreadable (not Linux).
+    """
+    try:
+        with open(path, encoding="ascii") as handle:
+            fields = handle.readline().split()
+    except OSError:
+        return None
+    if len(fields) < 9 or fields[0] != "cpu":
+        return None
+    ticks = [int(value) for value in fields[1:]]
+    return ticks[7] / 100.0, sum(ticks[:8]) / 100.0
+
+
+def read_run_queue_wait(path: str = "/proc/self/schedstat") -> float | None:
+    """Seconds this process has spent runnable but waiting for a CPU (``schedstat``'s 2nd number)."""
+    try:
+        with open(path, encoding="ascii") as handle:
+            return int(handle.read().split()[1]) / 1e9
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def stall_witness(samples: list[tuple[float, float | None, float | None]],
+                  missed_at: list[tuple[float, float]]) -> dict:
+    """Who had the CPU when a cycle was missed: the hypervisor (steal) or other processes.
+
+    Args:
+        samples: (clock time, machine steal s, this process's run-queue wait s), about once a
+            second, in time order.
+        missed_at: (clock time, lateness s) of each missed cycle.
+
+    Returns:
+        For each missed cycle, the machine's steal time and the server's own run-queue wait
+        over the sampling intervals its stall overlaps; and the medians per interval over the
+        whole run, to compare with.
+    """
+    def delta(a: float | None, b: float | None) -> float | None:
+        return None if a is None or b is None else b - a
+
+    intervals = [(t0, t1, delta(s0, s1), delta(w0, w1))
+                 for (t0, s0, w0), (t1, s1, w1) in zip(samples, samples[1:])]
+    misses = []
+    for when, lateness in missed_at:
+        overlapping = [(s, w) for t0, t1, s, w in intervals
+                       if t0 <= when and when - lateness <= t1]
+        steal = [s for s, _ in overlapping if s is not None]
+        wait = [w for _, w in overlapping if w is not None]
+        misses.append({"at_s": round(when - samples[0][0], 3) if samples else None,
+                       "late_ms": round(lateness * 1e3, 1),
+                       "steal_ms": round(sum(steal) * 1e3) if steal else None,
+                       "wait_ms": round(sum(wait) * 1e3, 1) if wait else None})
+    steals = [s for _, _, s, _ in intervals if s is not None]
+    waits = [w for _, _, _, w in intervals if w is not None]
+    return {"intervals": len(intervals),
+            "median_steal_ms": round(statistics.median(steals) * 1e3, 1) if steals else None,
+            "median_wait_ms": round(statistics.median(waits) * 1e3, 2) if waits else None,
+            "total_steal_s": round(sum(steals), 2) if steals else None,
+            "misses": misses}
+
+
+async def _sample_cpu(samples: list, clock, period_s: float = 1.0) -> None:
+    while True:
+        steal = read_cpu_times()
+        samples.append((clock(), None if steal is None else steal[0], read_run_queue_wait()))
+        await asyncio.sleep(period_s)
+
+
 async def _realtime(duration_s: float, clients: int) -> dict:
     core = ServerCore(ServerConfig(), start_time=time.monotonic())
     server = RealtimeServer(core, ("127.0.0.1", 0), vision=parse_udp_url("udp://127.0.0.1:0"))
@@ -121,7 +193,12 @@ async def _realtime(duration_s: float, clients: int) -> dict:
         sys.executable, "-m", "framework.server.loadgen", "--server-port",
         str(server.client_port), "--vision-port", str(vision_port), "--clients", str(clients),
         "--duration", str(duration_s), stdout=subprocess.PIPE)
+    samples: list = []
+    sampler = asyncio.ensure_future(_sample_cpu(samples, server.clock))
     stats = await server.run(duration_s + 0.5)
+    sampler.cancel()
+    steal = read_cpu_times()
+    samples.append((server.clock(), None if steal is None else steal[0], read_run_queue_wait()))
     out, _ = await load.communicate()
     server.close()
     report = json.loads(out.decode().strip().splitlines()[-1])
@@ -134,6 +211,7 @@ async def _realtime(duration_s: float, clients: int) -> dict:
             "see_per_client": report["see_received"],
             "client_max_gap_ms": round(report["max_gap_s"] * 1000, 1),
             "frames_sent_by_load": report["frames_sent"],
+            "stalls": stall_witness(samples, stats.missed_at),
             "com_received": core.counters["client.com"],
             "lost_clients": core.counters["client.lost"]}
 
@@ -165,6 +243,14 @@ def run_server_bench(args) -> int:
               f"{min(rt['see_per_client'])}-{max(rt['see_per_client'])} of "
               f"{rt['frames_sent_by_load']} frames; largest gap at a client "
               f"{rt['client_max_gap_ms']} ms; lost clients {rt['lost_clients']}")
+        stalls = rt["stalls"]
+        print(f"  machine: steal {stalls['total_steal_s']} s in total, median "
+              f"{stalls['median_steal_ms']} ms per second; the server waiting for a CPU: "
+              f"median {stalls['median_wait_ms']} ms per second")
+        for miss in stalls["misses"]:
+            print(f"    missed at {miss['at_s']} s, {miss['late_ms']} ms late; in that second "
+                  f"steal {miss['steal_ms']} ms, the server waiting for a CPU "
+                  f"{miss['wait_ms']} ms")
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(results, handle, indent=2)

@@ -44,6 +44,7 @@ class LoopStats:
     frames_from_timer: int = 0
     lateness_s: list = field(default_factory=list)
     latency_s: list = field(default_factory=list)
+    missed_at: list = field(default_factory=list)  # (clock time, lateness s) of each late cycle
 
     def keep_bounded(self, limit: int = 200_000) -> None:
         for samples in (self.lateness_s, self.latency_s):
@@ -166,6 +167,8 @@ class RealtimeServer:
             if lateness > self.period_s:
                 skipped = int(lateness / self.period_s)
                 self.stats.missed_cycles += skipped
+                if len(self.stats.missed_at) < 10_000:
+                    self.stats.missed_at.append((now, lateness))
                 cycle += skipped  # do not try to catch up with a burst
             self._send_radio(self.core.radio_packets(now))
             if now - self._last_frame_at > 1.5 * self.period_s:
