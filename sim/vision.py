@@ -88,26 +88,35 @@ class VisionEmitter:
         """
         config = self.config
         rng = self.rng
+        n = len(robots)
+        # The same draws every frame whatever the scene (one miss test and one noise triple per
+        # camera and object, the ball last), in two numpy calls: the random stream never
+        # depends on where the objects are, and no per-object call into the generator is made.
+        miss = rng.random((len(CAMERAS), n + 1))
+        noise = rng.normal(0.0, 1.0, (len(CAMERAS), n + 1, 3))
+        noise[:, :, :2] *= config.position_sigma_m
+        noise[:, :, 2] *= config.orientation_sigma_rad
+        overlap = config.overlap_m
+        tau = math.tau
         frames = []
         for camera_id in CAMERAS:
+            camera_miss = miss[camera_id].tolist()
+            camera_noise = noise[camera_id].tolist()
             balls = []
-            if ball is not None and camera_covers(camera_id, ball[0], config.overlap_m):
-                if rng.random() >= config.ball_miss_probability:
-                    dx, dy = rng.normal(0.0, config.position_sigma_m, 2)
-                    balls.append(BallDetection(ball[0] + dx, ball[1] + dy, 0.9))
+            if ball is not None and camera_covers(camera_id, ball[0], overlap) \
+                    and camera_miss[n] >= config.ball_miss_probability:
+                dx, dy, _ = camera_noise[n]
+                balls.append(BallDetection(ball[0] + dx, ball[1] + dy, 0.9))
             for _ in range(rng.poisson(config.false_ball_rate) if config.false_ball_rate else 0):
                 balls.append(self._false_ball(camera_id))
             seen = []
-            for team, robot_id, x, y, heading in robots:
-                if not camera_covers(camera_id, x, config.overlap_m):
+            robot_miss = config.robot_miss_probability
+            for k, (team, robot_id, x, y, heading) in enumerate(robots):
+                if not camera_covers(camera_id, x, overlap) or camera_miss[k] < robot_miss:
                     continue
-                if rng.random() < config.robot_miss_probability:
-                    continue
-                dx, dy, dtheta = rng.normal(0.0, 1.0, 3) * (config.position_sigma_m,
-                                                              config.position_sigma_m,
-                                                              config.orientation_sigma_rad)
+                dx, dy, dtheta = camera_noise[k]
                 seen.append(RobotDetection(team, robot_id, x + dx, y + dy,
-                                           math.remainder(heading + dtheta, math.tau), 0.95))
+                                           math.remainder(heading + dtheta, tau), 0.95))
             frames.append(CameraFrame(camera_id, self.frame_number, t_capture_s,
                                       t_capture_s + config.processing_delay_s, tuple(balls),
                                       tuple(seen)))
