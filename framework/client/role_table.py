@@ -21,7 +21,7 @@ import enum
 import math
 import tomllib
 from dataclasses import dataclass
-from functools import cache
+from functools import cache, cached_property
 from pathlib import Path
 from typing import Iterable, Mapping
 
@@ -109,7 +109,7 @@ class RoleTable:
     by_rank: tuple[str, ...]
     config: RoleTableConfig
 
-    @property
+    @cached_property
     def ranks(self) -> int:
         """How many ranks the table has (5)."""
         return 1 + max(key[0] for key in self.cells)
