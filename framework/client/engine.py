@@ -64,8 +64,16 @@ class TickBudgetExceeded(BaseException):
     """
 
 
+_budget_armed = False
+"""True while a role's code runs under the CPU timer (set and cleared by ``_budget``)."""
+
+
 def _over_budget(signum, frame) -> None:
-    raise TickBudgetExceeded()
+    # Installed once and left in place (installing a handler costs more than a fast role's
+    # whole tick); a SIGPROF outside a role's code, e.g. one already pending when the timer
+    # was stopped, is ignored.
+    if _budget_armed:
+        raise TickBudgetExceeded()
 
 
 def _symbols(table: RoleTable) -> list[str]:
@@ -284,13 +292,16 @@ class RobotBrain:
         if budget is None or threading.current_thread() is not threading.main_thread():
             yield
             return
-        previous = signal.signal(signal.SIGPROF, _over_budget)
+        global _budget_armed
+        if signal.getsignal(signal.SIGPROF) is not _over_budget:
+            signal.signal(signal.SIGPROF, _over_budget)
+        _budget_armed = True
         signal.setitimer(signal.ITIMER_PROF, budget)
         try:
             yield
         finally:
+            _budget_armed = False
             signal.setitimer(signal.ITIMER_PROF, 0.0)
-            signal.signal(signal.SIGPROF, previous)
 
     def _over(self, role: Role, what: str) -> None:
         self.stats["role.over-budget"] += 1
