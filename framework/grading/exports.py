@@ -63,8 +63,12 @@ def gradescope_results(doc: dict) -> dict:
     each test: ``score``, ``max_score``, ``status`` (``passed``/``failed``), ``name``,
     ``name_format``, ``number``, ``output``, ``output_format``, ``tags``, ``visibility`` and
     ``extra_data``. Public checks are ``visible``; hidden checks ``after_published`` (students
-    see their title and reason once grades are published; never their code or inputs). The
-    grader's standard output is ``hidden`` from students.
+    see their title and reason once grades are published; never their code or inputs).
+    ``hidden`` would be wrong for them: the specification keeps it for tests that give no
+    points, and a hidden check gives points. The grader's standard output is ``hidden`` from
+    students. No ``leaderboard`` (optional; for contests). ``status`` follows the check's label
+    (a passed check with partial points is "passed"), which the format allows to override the
+    score-based default.
     """
     tests = []
     for number, check in enumerate(doc["checks"], start=1):
