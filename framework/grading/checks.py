@@ -251,6 +251,11 @@ def run_checks(session: StudentSession, exercise: Exercise, checks: list[Check],
             label = "pass" if verdict.passed else (verdict.label or "fail")
             points = check.points if verdict.passed else 0.0
             if verdict.points is not None:
+                if not math.isfinite(verdict.points):
+                    # A bug in the check, never the student's: the submission is not graded.
+                    from framework.grading.sandbox import InfrastructureError
+                    raise InfrastructureError(f"check {check.check_id!r} gave partial points "
+                                              f"{verdict.points!r}, not a finite number")
                 points = min(max(float(verdict.points), 0.0), check.points)
             results.append(CheckResult(check.check_id, check.title, points, check.points,
                                        label, verdict.reason, check.hidden, verdict.drawing))
