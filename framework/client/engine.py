@@ -14,6 +14,14 @@ A role that raises, or returns something that is not a valid command, never stop
 the robot stands still for that frame and the fault is logged (the first few times, with the
 place it happened) and counted in :attr:`RobotBrain.stats`. In "Halt", and while the robot
 itself is not seen, the robot is stopped without asking the role.
+
+Every fault is logged with its kind, ``(fault: LABEL, seen N time(s))``, LABEL one of
+:data:`FAULT_LABELS` (the grader's labels): ``crash`` (an exception, or a role class that cannot
+be made), ``memory`` (MemoryError), ``timeout`` (over the CPU budget of a frame; a role over it
+:data:`OVERRUNS_BEFORE_REST` frames in a row is asked again only every :data:`REST_FRAMES`
+frames, so an endless loop costs its client 50 ms of CPU a second instead of 50 ms a frame),
+``rule violation`` (``sys.exit``, or what :data:`FORBIDDEN_EVENTS` lists: a role acts only
+through the command it returns and ``say_pass``) and ``illegal output`` (not a valid command).
 """
 
 from __future__ import annotations
@@ -22,6 +30,7 @@ import collections
 import contextlib
 import logging
 import signal
+import sys
 import threading
 import traceback
 from dataclasses import replace
@@ -54,6 +63,61 @@ DEFAULT_TICK_BUDGET_S = 0.05
 """CPU time a role may spend on one frame (its ``tick`` and hooks) before it is interrupted and
 the robot stands still for that frame. CPU time, not wall time, so that a busy computer does not
 change a match; 50 ms is fifty times what the reference team needs."""
+
+
+OVERRUNS_BEFORE_REST = 3
+"""A role over its CPU budget this many frames in a row is rested (see :data:`REST_FRAMES`)."""
+REST_FRAMES = 60
+"""A rested role is asked again after this many frames (1 s at 60 Hz); the robot stands still
+meanwhile. If it is over its budget again, it rests again; once it answers in time it is asked
+every frame as before."""
+
+FAULT_LABELS = ("crash", "memory", "timeout", "rule violation", "illegal output")
+"""The kinds of fault in the log lines (``(fault: LABEL, ...)``), as the grader names them."""
+
+FORBIDDEN_EVENTS = {
+    "socket.connect": "opened a network connection (socket.connect)",
+    "socket.bind": "opened a network socket (socket.bind)",
+    "socket.sendto": "sent a datagram over the network (socket.sendto)",
+    "subprocess.Popen": "started a process (subprocess)",
+    "os.fork": "started a process (os.fork)",
+    "os.forkpty": "started a process (os.forkpty)",
+    "os.posix_spawn": "started a process (os.posix_spawn)",
+    "os.spawn": "started a process (os.spawn*)",
+    "os.system": "ran a shell command (os.system)",
+    "os.exec": "replaced the client program (os.exec*)",
+    "os.kill": "sent a signal to a process (os.kill)",
+}
+"""Audit events (``sys.addaudithook``) a role's code must not cause: a role talks to the world
+only through the command it returns and ``say_pass``. Spotted while a role's code runs, so the
+fault can be named; what stops such code on a grader is its sandbox, not this."""
+
+
+class RoleRuleViolation(BaseException):
+    """Raised inside a role that did something :data:`FORBIDDEN_EVENTS` lists (a
+    ``BaseException``, so ``except Exception:`` in the role does not swallow it)."""
+
+
+class _Watch:
+    """Whether a role's code is running now, and the first forbidden thing it did."""
+
+    running = False
+    violation: str | None = None
+    installed = False
+
+
+def _audit(event: str, args: tuple) -> None:
+    if _Watch.running and event in FORBIDDEN_EVENTS:
+        _Watch.violation = _Watch.violation or FORBIDDEN_EVENTS[event]
+        raise RoleRuleViolation(FORBIDDEN_EVENTS[event])
+
+
+def _watch_roles() -> None:
+    """Install the audit hook once per process (it cannot be removed; outside a role's code it
+    only reads a flag)."""
+    if not _Watch.installed:
+        sys.addaudithook(_audit)
+        _Watch.installed = True
 
 
 class TickBudgetExceeded(BaseException):
@@ -145,6 +209,9 @@ class RobotBrain:
         self.stats: collections.Counter[str] = collections.Counter()
         self._events: list[tuple[str, object]] = []
         self._faults: collections.Counter[str] = collections.Counter()
+        self._overruns: collections.Counter[str] = collections.Counter()  # in a row, by symbol
+        self._resting_until: dict[str, int] = {}   # symbol -> frame it is asked again
+        _watch_roles()
         self._last_announced: tuple | None = None
 
     # --- input --------------------------------------------------------------------------------
@@ -263,15 +330,16 @@ class RobotBrain:
             self.broken_roles[symbol] = f"{type(error).__name__}: {error}"
             self.stats["role.broken"] += 1
             log.error("robot %s %d: role %s cannot be used, the robot stands still while it "
-                      "has this role: %s", self.color.value, self.number, symbol,
-                      self.broken_roles[symbol])
+                      "has this role: %s (fault: crash, seen 1 time(s))", self.color.value,
+                      self.number, symbol, self.broken_roles[symbol])
             return None
         self.roles[symbol] = role
         return role
 
     # --- calling student code safely ----------------------------------------------------------
 
-    def _report(self, role: Role, what: str, error: BaseException | None, detail: str) -> None:
+    def _report(self, role: Role, what: str, error: BaseException | None, detail: str,
+                label: str = "crash") -> None:
         key = f"{type(role).__name__}.{what}:{detail if error is None else type(error).__name__}"
         self._faults[key] += 1
         count = self._faults[key]
@@ -281,9 +349,42 @@ class RobotBrain:
                 frames = traceback.extract_tb(error.__traceback__)
                 if frames:
                     where = f" at {frames[-1].filename}:{frames[-1].lineno}"
-            log.warning("robot %s %d: %s.%s %s%s; the robot stands still this frame (fault "
-                        "seen %d times)", self.color.value, self.number, type(role).__name__,
-                        what, detail, where, count)
+            log.warning("robot %s %d: %s.%s %s%s; the robot stands still this frame (fault: "
+                        "%s, seen %d time(s))", self.color.value, self.number,
+                        type(role).__name__, what, detail, where, label, count)
+
+    @contextlib.contextmanager
+    def _guard(self):
+        """Run the student's code: under the CPU budget, watched for forbidden events."""
+        _Watch.running, _Watch.violation = True, None
+        try:
+            with self._budget():
+                yield
+        finally:
+            _Watch.running = False
+
+    def _fault(self, role: Role, what: str, error: BaseException) -> None:
+        """Log and count what the role's code raised (not a TickBudgetExceeded)."""
+        if isinstance(error, RoleRuleViolation):
+            self.stats["role.rule-violations"] += 1
+            self._report(role, what, None, f"{error}; a role acts only through the command it "
+                                           f"returns and say_pass", "rule violation")
+        elif isinstance(error, SystemExit):
+            self.stats["role.rule-violations"] += 1
+            self._report(role, what, None, f"called sys.exit({error.code!r}); a role returns a "
+                                           f"command and never ends the client program",
+                         "rule violation")
+        else:
+            self.stats["role.errors" if what == "tick" else "role.hook-errors"] += 1
+            self._report(role, what, error, f"raised {type(error).__name__}: {error}",
+                         "memory" if isinstance(error, MemoryError) else "crash")
+
+    def _swallowed_violation(self, role: Role, what: str) -> bool:
+        """True (and reported) if the role did something forbidden and caught the exception."""
+        if _Watch.violation is None:
+            return False
+        self._fault(role, what, RoleRuleViolation(_Watch.violation))
+        return True
 
     @contextlib.contextmanager
     def _budget(self):
@@ -306,34 +407,50 @@ class RobotBrain:
     def _over(self, role: Role, what: str) -> None:
         self.stats["role.over-budget"] += 1
         self._report(role, what, None, f"used more than its {self.tick_budget_s * 1e3:.0f} ms "
-                                       f"of CPU time for one frame; the robot stands still "
-                                       f"for this frame")
+                                       f"of CPU time for one frame", "timeout")
 
     def _call_hook(self, role: Role, hook: str, *args) -> None:
         try:
-            with self._budget():
+            with self._guard():
                 getattr(role, hook)(*args)
         except TickBudgetExceeded:
             self._over(role, hook)
-        except Exception as error:
-            self.stats["role.hook-errors"] += 1
-            self._report(role, hook, error, f"raised {type(error).__name__}: {error}")
+        except (Exception, SystemExit, RoleRuleViolation) as error:
+            self._fault(role, hook, error)
+        else:
+            self._swallowed_violation(role, hook)
 
     def _safe_tick(self, role: Role, world: World) -> Command:
+        symbol = self.role
+        frame = self.stats["frames"]
+        if frame < self._resting_until.get(symbol, 0):
+            self.stats["stopped.resting"] += 1
+            return STOP_COMMAND
         try:
-            with self._budget():
+            with self._guard():
                 command = role.tick(world)
         except TickBudgetExceeded:
             self._over(role, "tick")
+            self._overruns[symbol] += 1
+            if self._overruns[symbol] >= OVERRUNS_BEFORE_REST:
+                self._resting_until[symbol] = frame + REST_FRAMES
+                self._report(role, "tick", None, f"was over its CPU budget "
+                                                 f"{OVERRUNS_BEFORE_REST} or more frames in a "
+                                                 f"row, so it is asked again only every "
+                                                 f"{REST_FRAMES} frames until it answers in time",
+                             "timeout")
             return STOP_COMMAND
-        except Exception as error:
-            self.stats["role.errors"] += 1
-            self._report(role, "tick", error, f"raised {type(error).__name__}: {error}")
+        except (Exception, SystemExit, RoleRuleViolation) as error:
+            self._overruns[symbol] = 0
+            self._fault(role, "tick", error)
+            return STOP_COMMAND
+        self._overruns[symbol] = 0
+        if self._swallowed_violation(role, "tick"):
             return STOP_COMMAND
         problems = command_problems(command)
         if problems:
             self.stats["role.bad-commands"] += 1
-            self._report(role, "tick", None, "; ".join(problems))
+            self._report(role, "tick", None, "; ".join(problems), "illegal output")
             return STOP_COMMAND
         return command
 
