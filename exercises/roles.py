@@ -29,6 +29,16 @@ other robots and both defense areas as obstacles, so field players never enter a
 (at most one defender -- the goalkeeper -- in ours; no attacker touches the ball in theirs).
 
 Frame: ours, as always: we attack +x (see framework.student).
+
+The team exercise (``exercises/roles.py``, docs/grading.md): the parts marked ``YOUR CODE
+HERE`` are yours -- where each role stands (``home``) and what it does in play (``play``; the
+goalkeeper's place and clearance in its ``tick``), the shared decisions ``receive`` (the
+reflective kick) and ``shoot_or_pass``, and how our kicker takes our set plays (``set_play``;
+``set_plays.take_set_play`` is ready to use). Given, and keeping even the stub within the
+rules: the game layer first in ``tick`` (stop distance, kick-off and penalty places), the
+kicker keeping off the ball after a set play it took (no double touch), and the tasks of
+``skills.py``. The stub's field robots stand still facing the ball and its goalkeeper stands
+in the middle of the goal: a legal match, and a poor one.
 """
 
 from __future__ import annotations
@@ -116,7 +126,8 @@ class _FieldRole(Role):
 
     def set_play(self, world: World) -> Command:
         """Our set play, for the kicker (the referee's "Set play" state, ours)."""
-        return take_set_play(world, self.number, None)
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
     def face(self, world: World) -> float:
         """The heading that faces the ball (rad)."""
@@ -129,11 +140,8 @@ class _FieldRole(Role):
     def receive(self, world: World) -> Command | None:
         """The reflective kick at the safest goal point (Eq. 15, Eq. 16) if the ball rolls
         towards us, else None."""
-        contact = ball_coming_to(world, self.number)
-        if contact is None or in_their_defense_area(world, contact, 0.1):
-            return None
-        aim = Vec2(*best_shot(world, contact).target)
-        return reflective_kick(world, self.number, ReflectiveKick(aim, REFLECT_POWER))
+        # YOUR CODE HERE
+        return None
 
     def shoot_or_pass(self, world: World) -> Command:
         """Shoot at the safest goal point (Eq. 16), or pass to a much safer teammate.
@@ -141,18 +149,8 @@ class _FieldRole(Role):
         The pass is announced with ``(say (pass ...))`` (:meth:`Role.say_pass`) once, when the
         robot lines up for the kick, so the receiver comes to wait for it.
         """
-        ball = world.ball.position
-        shot = best_shot(world)
-        aim, power = Vec2(*shot.target), SHOT_POWER
-        if shot.safety < SAFE_SHOT:
-            mate = best_pass(world, self.number)
-            if mate is not None and mate[1] > PASS_GAIN * max(shot.safety, 0.05):
-                receiver = world.our_robot(mate[0])
-                aim = receiver.position
-                power = power_for_speed(min(PASS_SPEED_MPS, 1.5 + aim.distance_to(ball)))
-                if is_lined_up(world, self.number, aim) and self.ready_to_announce(world):
-                    self.say_pass(mate[0], aim, aim, wait_s=2.0)
-        return kick_ball(world, self.number, Kick(aim, power))
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
     def ready_to_announce(self, world: World) -> bool:
         """True at most once a second: a pass is announced once, not every frame."""
@@ -191,7 +189,8 @@ class AttackerRole(_FieldRole):
 
     def set_play(self, world: World) -> Command:
         self._set_play_seen_s = world.time_s
-        return take_set_play(world, self.number, self)
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
     def play(self, world: World) -> Command:
         if world.time_s - self._set_play_seen_s < 0.3:  # the set play we took just ended
@@ -201,13 +200,8 @@ class AttackerRole(_FieldRole):
             self._hands_off_until_s = -math.inf
         if world.time_s < self._hands_off_until_s:
             return stand_off(world, self.number)
-        received = self.receive(world)
-        if received is not None:
-            return received
-        if not self.ball_is_playable(world):
-            return self.wait_at(world, keep_away(self.me(world).position, world.ball.position,
-                                                 0.4))
-        return self.shoot_or_pass(world)
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
 
 def someone_else_at_ball(world: World, number: int) -> bool:
@@ -248,14 +242,14 @@ class BallGetterRole(_FieldRole):
         return (world.ball.position + world.our_goal) * 0.5
 
     def play(self, world: World) -> Command:
-        if not self.ball_is_playable(world):
-            return self.wait_at(world, keep_away(self.home(world), world.ball.position, 0.4))
+        # YOUR CODE HERE
+        pass
         # The kicker of our free kick may become BG when an opponent comes near; it has no
         # memory of the kick (that lives in the AT1 object), so: hands off for a moment.
         if just_after_our_free_kick(world) and not someone_else_at_ball(world, self.number):
             return stand_off(world, self.number)
-        aim = Vec2(*best_shot(world).target)
-        return kick_ball(world, self.number, Kick(aim, CLEAR_POWER))
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
 
 class SupportRole(_FieldRole):
@@ -266,22 +260,12 @@ class SupportRole(_FieldRole):
     """
 
     def home(self, world: World) -> Vec2:
-        ball = world.ball.position if world.ball is not None else Vec2()
-        x = min(ball.x + 0.9, world.field.half_length_m - 0.9)
-        spots = [Vec2(x, max(-1.5, min(1.5, ball.y + side * 1.0))) for side in (1.0, -1.0)]
-        obstacles = [tuple(r.position) for r in world.their_robots]
-        safety = [value_of_safety(tuple(ball), tuple(s), obstacles)
-                  if s.distance_to(ball) > 1e-6 else 0.0 for s in spots]
-        return spots[0] if safety[0] >= safety[1] else spots[1]
+        # YOUR CODE HERE
+        return super().home(world)
 
     def play(self, world: World) -> Command:
-        received = self.receive(world)
-        if received is not None:
-            return received
-        me = self.me(world)
-        if me.position.distance_to(world.ball.position) < 0.3 and self.ball_is_playable(world):
-            return self.shoot_or_pass(world)
-        return self.wait_at(world, self.home(world))
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
 
 class PassCutterRole(_FieldRole):
@@ -292,20 +276,12 @@ class PassCutterRole(_FieldRole):
     """
 
     def home(self, world: World) -> Vec2:
-        ball = world.ball.position if world.ball is not None else Vec2()
-        opponents = [tuple(r.position) for r in world.their_robots]
-        owner = owner_of_ball(tuple(ball), opponents, max_distance_m=0.3)
-        receivers = [r for k, r in enumerate(world.their_robots) if k != owner]
-        if not receivers:
-            return (ball + world.our_goal) * 0.5
-        receiver = min(receivers, key=lambda r: r.position.distance_to(world.our_goal)).position
-        return receiver + (ball - receiver) * 0.4
+        # YOUR CODE HERE
+        return super().home(world)
 
     def play(self, world: World) -> Command:
-        received = self.receive(world)
-        if received is not None:
-            return received
-        return self.wait_at(world, self.home(world))
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
 
 class PassWaiterRole(_FieldRole):
@@ -319,30 +295,12 @@ class PassWaiterRole(_FieldRole):
     side = 1.0
 
     def home(self, world: World) -> Vec2:
-        field = world.field
-        ball = world.ball.position if world.ball is not None else Vec2()
-        spots = [Vec2(field.half_length_m * fx, self.side * field.half_width_m * fy)
-                 for fx in (0.25, 0.5) for fy in (0.35, 0.65)]
-        obstacles = [tuple(r.position) for r in world.their_robots]
-
-        def safety(spot: Vec2) -> float:
-            if spot.distance_to(ball) < 0.3:
-                return 0.0
-            return min(value_of_safety(tuple(ball), tuple(spot), obstacles), 10.0)
-        return max(spots, key=lambda s: (safety(s), s.x))
+        # YOUR CODE HERE
+        return super().home(world)
 
     def play(self, world: World) -> Command:
-        received = self.receive(world)
-        if received is not None:
-            return received
-        me = self.me(world)
-        ball = world.ball.position
-        for message in world.passes:   # a teammate told us where to wait
-            if message.receiver == self.number:
-                return self.wait_at(world, message.wait_at)
-        if me.position.distance_to(ball) < 0.3 and self.ball_is_playable(world):
-            return self.shoot_or_pass(world)
-        return self.wait_at(world, self.home(world))
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
 
 class PassWaiter2Role(PassWaiterRole):
@@ -367,33 +325,12 @@ class GoalDefenderRole(_FieldRole):
         return sorted(numbers | {self.number})
 
     def home(self, world: World) -> Vec2:
-        ball = world.ball.position if world.ball is not None else Vec2()
-        numbers = self.defenders(world)
-        keeper = next((world.our_robot(n) for n, s in world.roles if s == "GK"), None)
-        opponents = [tuple(r.position) for r in world.their_robots]
-        placements = place_defenders(
-            tuple(ball), tuple(keeper.position) if keeper is not None else None, opponents,
-            [tuple(world.our_robot(n).position) for n in numbers],
-            owner_of_ball(tuple(ball), opponents), world.field, our_goal_positive=False)
-        mine = numbers.index(self.number)
-        for placement in placements:
-            if placement.defender_index == mine:
-                return Vec2(*placement.position)
-        # no selected line for us: between the ball and our goal, outside the area
-        direction = (ball - world.our_goal).normalized()
-        if direction.length == 0.0 or direction.x < 0.05:
-            direction = Vec2(1.0, 0.0)
-        return world.our_goal + direction * (world.field.defense_radius_m
-                                             + world.field.defense_stretch_m / 2 + 0.2)
+        # YOUR CODE HERE
+        return super().home(world)
 
     def play(self, world: World) -> Command:
-        me = self.me(world)
-        ball = world.ball.position
-        if (me.position.distance_to(ball) < 0.4 and ball.x > me.position.x - 0.05
-                and self.ball_is_playable(world)):
-            aim = Vec2(*best_shot(world).target)
-            return kick_ball(world, self.number, Kick(aim, CLEAR_POWER))
-        return self.wait_at(world, self.home(world))
+        # YOUR CODE HERE
+        return face_ball(world, self.number)
 
 
 class GoalkeeperRole(Role):
@@ -415,17 +352,8 @@ class GoalkeeperRole(Role):
                                                   STOP_SPEED_MPS, field_player=False))
         ball, velocity = world.ball.position, world.ball.velocity
         in_play = game.state is GameState.IN_PLAY
-        if (in_play and in_our_defense_area(world, ball)
-                and velocity.length < GOALKEEPER_CLEAR_SPEED_MPS):
-            aim = Vec2(0.0, math.copysign(1.5, ball.y if ball.y != 0.0 else 1.0))
-            return kick_ball(world, self.number, Kick(aim, CLEAR_POWER, 1.5, field_player=False))
-        position, heading = goalkeeper_position(tuple(ball), field, our_goal_positive=False)
-        spot = Vec2(*position)
-        if in_play and velocity.x < -0.3:   # coming at us: meet it on its course
-            t = (spot.x - ball.x) / velocity.x
-            if 0.0 < t < 2.0:
-                half = field.goal_width_m / 2
-                spot = Vec2(spot.x, max(-half, min(half, ball.y + velocity.y * t)))
+        # YOUR CODE HERE
+        spot, heading = world.our_goal + Vec2(0.12, 0.0), 0.0
         if game.set_play is SetPlay.PENALTY and game.set_play_ours is False:
             spot = Vec2(world.our_goal.x + 0.09, spot.y)   # on the goal line until the kick
         elif not in_play and not game.our_set_play:

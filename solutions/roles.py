@@ -28,6 +28,16 @@ other robots and both defense areas as obstacles, so field players never enter a
 (at most one defender -- the goalkeeper -- in ours; no attacker touches the ball in theirs).
 
 Frame: ours, as always: we attack +x (see framework.student).
+
+The team exercise (``exercises/roles.py``, docs/grading.md): the parts marked ``YOUR CODE
+HERE`` are yours -- where each role stands (``home``) and what it does in play (``play``; the
+goalkeeper's place and clearance in its ``tick``), the shared decisions ``receive`` (the
+reflective kick) and ``shoot_or_pass``, and how our kicker takes our set plays (``set_play``;
+``set_plays.take_set_play`` is ready to use). Given, and keeping even the stub within the
+rules: the game layer first in ``tick`` (stop distance, kick-off and penalty places), the
+kicker keeping off the ball after a set play it took (no double touch), and the tasks of
+``skills.py``. The stub's field robots stand still facing the ball and its goalkeeper stands
+in the middle of the goal: a legal match, and a poor one.
 """
 
 from __future__ import annotations
@@ -115,7 +125,10 @@ class _FieldRole(Role):
 
     def set_play(self, world: World) -> Command:
         """Our set play, for the kicker (the referee's "Set play" state, ours)."""
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         return take_set_play(world, self.number, None)
+        # END SOLUTION
 
     def face(self, world: World) -> float:
         """The heading that faces the ball (rad)."""
@@ -128,11 +141,14 @@ class _FieldRole(Role):
     def receive(self, world: World) -> Command | None:
         """The reflective kick at the safest goal point (Eq. 15, Eq. 16) if the ball rolls
         towards us, else None."""
+        # BEGIN SOLUTION
+        # DEFAULT: return None
         contact = ball_coming_to(world, self.number)
         if contact is None or in_their_defense_area(world, contact, 0.1):
             return None
         aim = Vec2(*best_shot(world, contact).target)
         return reflective_kick(world, self.number, ReflectiveKick(aim, REFLECT_POWER))
+        # END SOLUTION
 
     def shoot_or_pass(self, world: World) -> Command:
         """Shoot at the safest goal point (Eq. 16), or pass to a much safer teammate.
@@ -140,6 +156,8 @@ class _FieldRole(Role):
         The pass is announced with ``(say (pass ...))`` (:meth:`Role.say_pass`) once, when the
         robot lines up for the kick, so the receiver comes to wait for it.
         """
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         ball = world.ball.position
         shot = best_shot(world)
         aim, power = Vec2(*shot.target), SHOT_POWER
@@ -152,6 +170,7 @@ class _FieldRole(Role):
                 if is_lined_up(world, self.number, aim) and self.ready_to_announce(world):
                     self.say_pass(mate[0], aim, aim, wait_s=2.0)
         return kick_ball(world, self.number, Kick(aim, power))
+        # END SOLUTION
 
     def ready_to_announce(self, world: World) -> bool:
         """True at most once a second: a pass is announced once, not every frame."""
@@ -190,7 +209,10 @@ class AttackerRole(_FieldRole):
 
     def set_play(self, world: World) -> Command:
         self._set_play_seen_s = world.time_s
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         return take_set_play(world, self.number, self)
+        # END SOLUTION
 
     def play(self, world: World) -> Command:
         if world.time_s - self._set_play_seen_s < 0.3:  # the set play we took just ended
@@ -200,6 +222,8 @@ class AttackerRole(_FieldRole):
             self._hands_off_until_s = -math.inf
         if world.time_s < self._hands_off_until_s:
             return stand_off(world, self.number)
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         received = self.receive(world)
         if received is not None:
             return received
@@ -207,6 +231,7 @@ class AttackerRole(_FieldRole):
             return self.wait_at(world, keep_away(self.me(world).position, world.ball.position,
                                                  0.4))
         return self.shoot_or_pass(world)
+        # END SOLUTION
 
 
 def someone_else_at_ball(world: World, number: int) -> bool:
@@ -247,14 +272,19 @@ class BallGetterRole(_FieldRole):
         return (world.ball.position + world.our_goal) * 0.5
 
     def play(self, world: World) -> Command:
+        # BEGIN SOLUTION
         if not self.ball_is_playable(world):
             return self.wait_at(world, keep_away(self.home(world), world.ball.position, 0.4))
+        # END SOLUTION
         # The kicker of our free kick may become BG when an opponent comes near; it has no
         # memory of the kick (that lives in the AT1 object), so: hands off for a moment.
         if just_after_our_free_kick(world) and not someone_else_at_ball(world, self.number):
             return stand_off(world, self.number)
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         aim = Vec2(*best_shot(world).target)
         return kick_ball(world, self.number, Kick(aim, CLEAR_POWER))
+        # END SOLUTION
 
 
 class SupportRole(_FieldRole):
@@ -265,6 +295,8 @@ class SupportRole(_FieldRole):
     """
 
     def home(self, world: World) -> Vec2:
+        # BEGIN SOLUTION
+        # DEFAULT: return super().home(world)
         ball = world.ball.position if world.ball is not None else Vec2()
         x = min(ball.x + 0.9, world.field.half_length_m - 0.9)
         spots = [Vec2(x, max(-1.5, min(1.5, ball.y + side * 1.0))) for side in (1.0, -1.0)]
@@ -272,8 +304,11 @@ class SupportRole(_FieldRole):
         safety = [value_of_safety(tuple(ball), tuple(s), obstacles)
                   if s.distance_to(ball) > 1e-6 else 0.0 for s in spots]
         return spots[0] if safety[0] >= safety[1] else spots[1]
+        # END SOLUTION
 
     def play(self, world: World) -> Command:
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         received = self.receive(world)
         if received is not None:
             return received
@@ -281,6 +316,7 @@ class SupportRole(_FieldRole):
         if me.position.distance_to(world.ball.position) < 0.3 and self.ball_is_playable(world):
             return self.shoot_or_pass(world)
         return self.wait_at(world, self.home(world))
+        # END SOLUTION
 
 
 class PassCutterRole(_FieldRole):
@@ -291,6 +327,8 @@ class PassCutterRole(_FieldRole):
     """
 
     def home(self, world: World) -> Vec2:
+        # BEGIN SOLUTION
+        # DEFAULT: return super().home(world)
         ball = world.ball.position if world.ball is not None else Vec2()
         opponents = [tuple(r.position) for r in world.their_robots]
         owner = owner_of_ball(tuple(ball), opponents, max_distance_m=0.3)
@@ -299,12 +337,16 @@ class PassCutterRole(_FieldRole):
             return (ball + world.our_goal) * 0.5
         receiver = min(receivers, key=lambda r: r.position.distance_to(world.our_goal)).position
         return receiver + (ball - receiver) * 0.4
+        # END SOLUTION
 
     def play(self, world: World) -> Command:
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         received = self.receive(world)
         if received is not None:
             return received
         return self.wait_at(world, self.home(world))
+        # END SOLUTION
 
 
 class PassWaiterRole(_FieldRole):
@@ -318,6 +360,8 @@ class PassWaiterRole(_FieldRole):
     side = 1.0
 
     def home(self, world: World) -> Vec2:
+        # BEGIN SOLUTION
+        # DEFAULT: return super().home(world)
         field = world.field
         ball = world.ball.position if world.ball is not None else Vec2()
         spots = [Vec2(field.half_length_m * fx, self.side * field.half_width_m * fy)
@@ -329,8 +373,11 @@ class PassWaiterRole(_FieldRole):
                 return 0.0
             return min(value_of_safety(tuple(ball), tuple(spot), obstacles), 10.0)
         return max(spots, key=lambda s: (safety(s), s.x))
+        # END SOLUTION
 
     def play(self, world: World) -> Command:
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         received = self.receive(world)
         if received is not None:
             return received
@@ -342,6 +389,7 @@ class PassWaiterRole(_FieldRole):
         if me.position.distance_to(ball) < 0.3 and self.ball_is_playable(world):
             return self.shoot_or_pass(world)
         return self.wait_at(world, self.home(world))
+        # END SOLUTION
 
 
 class PassWaiter2Role(PassWaiterRole):
@@ -366,6 +414,8 @@ class GoalDefenderRole(_FieldRole):
         return sorted(numbers | {self.number})
 
     def home(self, world: World) -> Vec2:
+        # BEGIN SOLUTION
+        # DEFAULT: return super().home(world)
         ball = world.ball.position if world.ball is not None else Vec2()
         numbers = self.defenders(world)
         keeper = next((world.our_robot(n) for n, s in world.roles if s == "GK"), None)
@@ -384,8 +434,11 @@ class GoalDefenderRole(_FieldRole):
             direction = Vec2(1.0, 0.0)
         return world.our_goal + direction * (world.field.defense_radius_m
                                              + world.field.defense_stretch_m / 2 + 0.2)
+        # END SOLUTION
 
     def play(self, world: World) -> Command:
+        # BEGIN SOLUTION
+        # DEFAULT: return face_ball(world, self.number)
         me = self.me(world)
         ball = world.ball.position
         if (me.position.distance_to(ball) < 0.4 and ball.x > me.position.x - 0.05
@@ -393,6 +446,7 @@ class GoalDefenderRole(_FieldRole):
             aim = Vec2(*best_shot(world).target)
             return kick_ball(world, self.number, Kick(aim, CLEAR_POWER))
         return self.wait_at(world, self.home(world))
+        # END SOLUTION
 
 
 class GoalkeeperRole(Role):
@@ -414,6 +468,8 @@ class GoalkeeperRole(Role):
                                                   STOP_SPEED_MPS, field_player=False))
         ball, velocity = world.ball.position, world.ball.velocity
         in_play = game.state is GameState.IN_PLAY
+        # BEGIN SOLUTION
+        # DEFAULT: spot, heading = world.our_goal + Vec2(0.12, 0.0), 0.0
         if (in_play and in_our_defense_area(world, ball)
                 and velocity.length < GOALKEEPER_CLEAR_SPEED_MPS):
             aim = Vec2(0.0, math.copysign(1.5, ball.y if ball.y != 0.0 else 1.0))
@@ -425,6 +481,7 @@ class GoalkeeperRole(Role):
             if 0.0 < t < 2.0:
                 half = field.goal_width_m / 2
                 spot = Vec2(spot.x, max(-half, min(half, ball.y + velocity.y * t)))
+        # END SOLUTION
         if game.set_play is SetPlay.PENALTY and game.set_play_ours is False:
             spot = Vec2(world.our_goal.x + 0.09, spot.y)   # on the goal line until the kick
         elif not in_play and not game.our_set_play:
