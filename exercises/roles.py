@@ -21,12 +21,15 @@ PW2   from the ball is safest (Eq. 16); go where a teammate's ``(pass ...)`` say
 GD    placed by the value of danger (Eqs. 17-20, Fig. 19): the selected shoot lines, the m
       highest, crossed with the line 90 mm outside our defense area, the nearest GD to each
 GK    on the bisector of the goal mouth seen from the ball (``danger.goalkeeper_position``), on
-      the ball's course when it comes at our goal; clears a slow ball in our defense area
+      the ball's course when it comes at our goal; clears a slow ball in or next to (0.3 m)
+      our defense area -- field players leave that ball alone
 ====  ==========================================================================================
 
 Every robot moves with the path planner of Fig. 16 (:func:`solutions.skills.go_to`), with the
 other robots and both defense areas as obstacles, so field players never enter a defense area
-(at most one defender -- the goalkeeper -- in ours; no attacker touches the ball in theirs).
+(at most one defender -- the goalkeeper -- in ours; no attacker touches the ball in theirs);
+near an area they brake early, turn slowly, and back out of its clearance band when pushed
+(:func:`solutions.skills.brake_before_defense_areas`).
 
 Frame: ours, as always: we attack +x (see framework.student).
 
@@ -50,8 +53,9 @@ from exercises.danger import goalkeeper_position, owner_of_ball, place_defenders
 from exercises.safety import value_of_safety
 from exercises.set_plays import KEEP_AWAY_M, keep_away, referee_command, take_set_play
 from exercises.skills import (PLAY_SPEED_MPS, STOP_SPEED_MPS, GoTo, Kick, ReflectiveKick,
-                              ball_coming_to, best_pass, best_shot, face_ball, go_to, is_lined_up,
-                              kick_ball, power_for_speed, reflective_kick)
+                              ball_coming_to, best_pass, best_shot, face_ball, go_to,
+                              goalkeepers_ball, is_lined_up, kick_ball, off_ball_spot,
+                              power_for_speed, reflective_kick)
 
 # --- tunables (one place) --------------------------------------------------------------------
 
@@ -160,9 +164,11 @@ class _FieldRole(Role):
         return True
 
     def ball_is_playable(self, world: World) -> bool:
-        """False when the ball is in (or next to) a defense area: field players stay out."""
+        """False when the ball is in their defense area (or next to it) or is the goalkeeper's
+        (in ours or within ``KEEPER_BALL_M`` of it, :func:`solutions.skills.goalkeepers_ball`):
+        field players stay out."""
         ball = world.ball.position
-        return not (in_their_defense_area(world, ball) or in_our_defense_area(world, ball, 0.05))
+        return not (in_their_defense_area(world, ball) or goalkeepers_ball(world))
 
 
 class AttackerRole(_FieldRole):
@@ -339,8 +345,10 @@ class GoalkeeperRole(Role):
     Stands on the bisector of the goal mouth seen from the ball
     (:func:`solutions.danger.goalkeeper_position`); when the ball rolls towards our goal it
     moves onto the ball's course instead; it comes out to clear a slow ball lying in our
-    defense area. Outside "In play" it keeps the stop distance from the ball, except at their
-    penalty, where it waits on the goal line.
+    defense area or within 0.3 m of it (:func:`solutions.skills.goalkeepers_ball`: the field
+    players leave that ball alone, a crowd at the edge of our area gives penalties). Outside
+    "In play" it keeps the stop distance from the ball, except at their penalty, where it
+    waits on the goal line.
     """
 
     def tick(self, world: World) -> Command:

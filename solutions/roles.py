@@ -20,12 +20,15 @@ PW2   from the ball is safest (Eq. 16); go where a teammate's ``(pass ...)`` say
 GD    placed by the value of danger (Eqs. 17-20, Fig. 19): the selected shoot lines, the m
       highest, crossed with the line 90 mm outside our defense area, the nearest GD to each
 GK    on the bisector of the goal mouth seen from the ball (``danger.goalkeeper_position``), on
-      the ball's course when it comes at our goal; clears a slow ball in our defense area
+      the ball's course when it comes at our goal; clears a slow ball in or next to (0.3 m)
+      our defense area -- field players leave that ball alone
 ====  ==========================================================================================
 
 Every robot moves with the path planner of Fig. 16 (:func:`solutions.skills.go_to`), with the
 other robots and both defense areas as obstacles, so field players never enter a defense area
-(at most one defender -- the goalkeeper -- in ours; no attacker touches the ball in theirs).
+(at most one defender -- the goalkeeper -- in ours; no attacker touches the ball in theirs);
+near an area they brake early, turn slowly, and back out of its clearance band when pushed
+(:func:`solutions.skills.brake_before_defense_areas`).
 
 Frame: ours, as always: we attack +x (see framework.student).
 
@@ -49,8 +52,9 @@ from solutions.danger import goalkeeper_position, owner_of_ball, place_defenders
 from solutions.safety import value_of_safety
 from solutions.set_plays import KEEP_AWAY_M, keep_away, referee_command, take_set_play
 from solutions.skills import (PLAY_SPEED_MPS, STOP_SPEED_MPS, GoTo, Kick, ReflectiveKick,
-                              ball_coming_to, best_pass, best_shot, face_ball, go_to, is_lined_up,
-                              kick_ball, power_for_speed, reflective_kick)
+                              ball_coming_to, best_pass, best_shot, face_ball, go_to,
+                              goalkeepers_ball, is_lined_up, kick_ball, off_ball_spot,
+                              power_for_speed, reflective_kick)
 
 # --- tunables (one place) --------------------------------------------------------------------
 
@@ -180,9 +184,11 @@ class _FieldRole(Role):
         return True
 
     def ball_is_playable(self, world: World) -> bool:
-        """False when the ball is in (or next to) a defense area: field players stay out."""
+        """False when the ball is in their defense area (or next to it) or is the goalkeeper's
+        (in ours or within ``KEEPER_BALL_M`` of it, :func:`solutions.skills.goalkeepers_ball`):
+        field players stay out."""
         ball = world.ball.position
-        return not (in_their_defense_area(world, ball) or in_our_defense_area(world, ball, 0.05))
+        return not (in_their_defense_area(world, ball) or goalkeepers_ball(world))
 
 
 class AttackerRole(_FieldRole):
@@ -228,8 +234,8 @@ class AttackerRole(_FieldRole):
         if received is not None:
             return received
         if not self.ball_is_playable(world):
-            return self.wait_at(world, keep_away(self.me(world).position, world.ball.position,
-                                                 0.4))
+            return self.wait_at(world, off_ball_spot(world, keep_away(
+                self.me(world).position, world.ball.position, 0.4)))
         return self.shoot_or_pass(world)
         # END SOLUTION
 
@@ -274,7 +280,8 @@ class BallGetterRole(_FieldRole):
     def play(self, world: World) -> Command:
         # BEGIN SOLUTION
         if not self.ball_is_playable(world):
-            return self.wait_at(world, keep_away(self.home(world), world.ball.position, 0.4))
+            return self.wait_at(world, off_ball_spot(world, keep_away(
+                self.home(world), world.ball.position, 0.4)))
         # END SOLUTION
         # The kicker of our free kick may become BG when an opponent comes near; it has no
         # memory of the kick (that lives in the AT1 object), so: hands off for a moment.
@@ -455,8 +462,10 @@ class GoalkeeperRole(Role):
     Stands on the bisector of the goal mouth seen from the ball
     (:func:`solutions.danger.goalkeeper_position`); when the ball rolls towards our goal it
     moves onto the ball's course instead; it comes out to clear a slow ball lying in our
-    defense area. Outside "In play" it keeps the stop distance from the ball, except at their
-    penalty, where it waits on the goal line.
+    defense area or within 0.3 m of it (:func:`solutions.skills.goalkeepers_ball`: the field
+    players leave that ball alone, a crowd at the edge of our area gives penalties). Outside
+    "In play" it keeps the stop distance from the ball, except at their penalty, where it
+    waits on the goal line.
     """
 
     def tick(self, world: World) -> Command:
@@ -470,7 +479,7 @@ class GoalkeeperRole(Role):
         in_play = game.state is GameState.IN_PLAY
         # BEGIN SOLUTION
         # DEFAULT: spot, heading = world.our_goal + Vec2(0.12, 0.0), 0.0
-        if (in_play and in_our_defense_area(world, ball)
+        if (in_play and goalkeepers_ball(world)
                 and velocity.length < GOALKEEPER_CLEAR_SPEED_MPS):
             aim = Vec2(0.0, math.copysign(1.5, ball.y if ball.y != 0.0 else 1.0))
             return kick_ball(world, self.number, Kick(aim, CLEAR_POWER, 1.5, field_player=False))

@@ -46,6 +46,30 @@ DEFENSE_CLEARANCE_M = 0.15
 robot's radius: opponents push, and a field player pushed into our area while the goalkeeper is
 there is a penalty kick (the referee judges the robot's centre)."""
 
+AREA_BRAKING_MPS2 = 1.5
+"""Deceleration planned for before the clearance line of a defense area (m/s^2): less than
+``BRAKING_MPS2``, for the robot's lag and for the bumps that happen in the crowd there."""
+ESCAPE_GAIN_PER_S = 10.0
+"""Inside the clearance band a field player drives outwards at this many m/s per metre it is
+inside (at the area's line: 1.5 m/s; :func:`brake_before_defense_areas`)."""
+ESCAPE_MAX_MPS = 2.0
+"""... at most this fast (m/s)."""
+KEEPER_BALL_M = 0.3
+"""A ball this close to our defense area (m) is the goalkeeper's (:func:`goalkeepers_ball`)."""
+SCREEN_M = 0.45
+"""... and the field player nearest to it waits this far beyond it (m; :func:`off_ball_spot`)."""
+ROBOT_RADIUS_M = 0.0875
+"""Our robots' radius (175 mm diameter, paper Table 1)."""
+NEAR_AREA_M = 1.0
+"""Within this distance of a defense area a field player turns slowly when it moves fast (m;
+:func:`limit_turn_near_defense_areas`) ..."""
+TURN_ACCELERATION_MPS2 = 1.5
+"""... so that its speed times its turn rate stays below this (m/s^2): the force that turns its
+velocity with it is then a fifth of the wheels' grip."""
+ESCAPE_SLACK_MPS = 0.1
+"""A robot moving towards a defense area this much faster than it could still stop from before
+the clearance line is told to go straight out (m/s)."""
+
 KICKER_SPEED_MPS = 10.0
 """Ball speed of a full-power kick off a robot at rest (m/s); ``kick_power`` 15 (robot.toml)."""
 KICK_POWER_LEVELS = 15
@@ -291,9 +315,11 @@ def go_to(world: World, number: int, params: GoTo) -> Command:
         velocity = velocity * (params.max_speed_mps / velocity.length)  # no braking mid-way
     if velocity.length > params.max_speed_mps:
         velocity = velocity * (params.max_speed_mps / velocity.length)
+    omega = turn_towards(world, number, params.face_rad)
     if params.field_player:
         velocity = brake_before_defense_areas(world, me, velocity)
-    return Command(velocity, turn_towards(world, number, params.face_rad), kick=params.kick,
+        omega = limit_turn_near_defense_areas(world, me, omega, velocity)
+    return Command(velocity, omega, kick=params.kick,
                    kick_power=params.kick_power if params.kick else 0)
 
 
@@ -321,22 +347,140 @@ def distance_to_defense_area(world: World, point: Vec2, positive: bool) -> tuple
 
 
 def brake_before_defense_areas(world: World, me, velocity: Vec2) -> Vec2:
-    """``velocity`` with its part towards a defense area cut so that the robot can still stop
-    outside it: at most ``sqrt(2 b d)`` with d the distance left to the clearance line and b
-    ``BRAKING_MPS2``. Measured against the robot's own velocity too (it lags the command): a
-    robot already too fast towards the area is told to back off."""
+    """``velocity`` made safe near the defense areas: a field player keeps its centre
+    ``DEFENSE_CLEARANCE_M`` outside both, whatever its role asked for and whoever pushes it.
+
+    For each area, with d the robot's distance to it and ``towards`` the unit vector to it:
+
+    1. **brake**: the part of the velocity towards the area is cut to ``sqrt(2 b (d - c))``
+       (c the clearance, b ``AREA_BRAKING_MPS2``), the speed from which the robot can stop on
+       the clearance line;
+    2. **back out**: inside the clearance band (d < c) the robot drives outwards at
+       ``ESCAPE_GAIN_PER_S * (c - d)`` or more -- a robot that only stopped there would be
+       pushed in by the first opponent that drives into it;
+    3. **escape**: when the robot *moves* towards the area faster than step 1 allows (its
+       velocity lags the command, a teammate or an opponent pushes it), it is told to brake
+       harder; within ``2 c`` of the area, to go straight out with nothing sideways, so that
+       all of the motors' force goes into braking. (A sideways command next to the area --
+       walking round the area or the ball at full speed -- used the motors' force for the
+       turn, and the robot slid in.) If a robot behind it drives it in
+       (:func:`pushing_robot`), it slips off sideways along the area's edge instead: it cannot
+       out-push a robot like itself.
+    """
     for positive in (False, True):
         distance, towards = distance_to_defense_area(world, me.position, positive)
         if distance > 1.0 or towards.length == 0.0:
             continue
-        allowed = math.sqrt(2.0 * BRAKING_MPS2 * max(0.0, distance - DEFENSE_CLEARANCE_M))
+        allowed = math.sqrt(2.0 * AREA_BRAKING_MPS2 * max(0.0, distance - DEFENSE_CLEARANCE_M))
         wanted = velocity.dot(towards)
-        moving = me.velocity.dot(towards)
         if wanted > allowed:
             velocity = velocity - towards * (wanted - allowed)
-        if moving > allowed + 0.2:   # too fast already: push back so the controller brakes
-            velocity = velocity - towards * min(1.0, moving - allowed)
+        moving = me.velocity.dot(towards)
+        overshoot = moving - allowed
+        outwards = -velocity.dot(towards)
+        escape = min(ESCAPE_MAX_MPS, ESCAPE_GAIN_PER_S * max(0.0, DEFENSE_CLEARANCE_M - distance)
+                     + max(0.0, overshoot))
+        if overshoot > ESCAPE_SLACK_MPS and distance < 2.0 * DEFENSE_CLEARANCE_M:
+            pusher = pushing_robot(world, me, towards)
+            if pusher is not None:
+                # A robot behind us drives us in: we cannot out-push it (the same robot, the
+                # same grip), but we can slip off it sideways, along the area's edge.
+                across = Vec2(-towards.y, towards.x)
+                side = (me.position - pusher).dot(across)
+                if side == 0.0:
+                    side = 1.0 if me.position.y * across.y >= 0 else -1.0
+                velocity = (across * math.copysign(1.0, side) - towards * 0.5).normalized() * \
+                    ESCAPE_MAX_MPS
+            else:
+                velocity = towards * -max(escape, outwards)    # straight out, nothing sideways
+        elif distance < DEFENSE_CLEARANCE_M and outwards < escape:
+            velocity = velocity - towards * (escape - outwards)  # back out of the band
+        elif overshoot > ESCAPE_SLACK_MPS:
+            velocity = velocity - towards * min(1.0, overshoot)  # brake harder than asked
     return velocity
+
+
+def goalkeepers_ball(world: World) -> bool:
+    """True if the ball lies in our defense area or within ``KEEPER_BALL_M`` of it: the
+    goalkeeper's ball, which field players leave alone.
+
+    To play it a field player would have to get between the ball and our goal -- into the
+    clearance band, where the robots that crowd round such a ball (ours and theirs, chasing it)
+    push each other into the area: in the four second-defender penalties we traced in matches
+    against the baseline the ball was within 0.2 m of our defense area.
+    """
+    if world.ball is None:
+        return False
+    return distance_to_defense_area(world, world.ball.position, False)[0] <= KEEPER_BALL_M
+
+
+def off_ball_spot(world: World, default: Vec2) -> Vec2:
+    """Where a field player that may not play the ball waits: ``default``, except while the
+    ball is the goalkeeper's (:func:`goalkeepers_ball`) -- then ``SCREEN_M`` beyond the ball on
+    the line from our goal through it, between the ball and the opponents who come for it, and
+    out of the crowd at the edge of our area."""
+    if world.ball is None or not goalkeepers_ball(world):
+        return default
+    ball = world.ball.position
+    away = (ball - world.our_goal).normalized()
+    if away.length == 0.0:
+        away = Vec2(1.0, 0.0)
+    return ball + away * SCREEN_M
+
+
+def pushing_robot(world: World, me, towards: Vec2) -> Vec2 | None:
+    """The position of a robot (either team) that touches ``me`` from the side away from a
+    defense area (``towards`` points from ``me`` to the area) and drives towards the area, or
+    None."""
+    contact = 2.0 * ROBOT_RADIUS_M + 0.03
+    for robot in (*world.our_robots, *world.their_robots):
+        if robot is me:
+            continue
+        offset = robot.position - me.position
+        if (offset.length < contact and offset.dot(towards) < 0.0
+                and robot.velocity.dot(towards) > ESCAPE_SLACK_MPS):
+            return robot.position
+    return None
+
+
+def limit_turn_near_defense_areas(world: World, me, omega_radps: float,
+                                  velocity: Vec2 = Vec2()) -> float:
+    """The turn rate ``omega_radps`` limited near a defense area: 0 while escaping one
+    (:func:`escaping_defense_area`); within ``NEAR_AREA_M`` of one, at most
+    ``TURN_ACCELERATION_MPS2 / v``, v the larger of the robot's speed and the commanded
+    ``velocity``'s (a robot that spins at rest and then sets off is no better off).
+
+    Why: the drive holds the velocity in the robot's own frame and serves the turn first: the
+    force ``M v omega`` that keeps the velocity turning with the robot comes before any braking
+    (firmware ``kfw_control_step``), and at 1.4 m/s and 5 rad/s it is all the wheels' grip
+    (``mu M g`` = 15 N). Such a robot cannot brake nor stop turning: it carried its velocity
+    round with it and slid sideways into our defense area at 0.8 m/s while commanded straight
+    out.
+    """
+    if escaping_defense_area(world, me):
+        return 0.0
+    near = min(distance_to_defense_area(world, me.position, positive)[0]
+               for positive in (False, True))
+    if near < NEAR_AREA_M:
+        limit = TURN_ACCELERATION_MPS2 / max(me.velocity.length, velocity.length, 0.1)
+        return max(-limit, min(limit, omega_radps))
+    return omega_radps
+
+
+def escaping_defense_area(world: World, me) -> bool:
+    """True when robot ``me`` moves towards a defense area within ``2 c`` of it faster than it
+    could still stop before the clearance line (step 3 of :func:`brake_before_defense_areas`).
+
+    Then it must not turn either (:func:`limit_turn_near_defense_areas`).
+    """
+    for positive in (False, True):
+        distance, towards = distance_to_defense_area(world, me.position, positive)
+        if distance >= 2.0 * DEFENSE_CLEARANCE_M or towards.length == 0.0:
+            continue
+        allowed = math.sqrt(2.0 * AREA_BRAKING_MPS2 * max(0.0, distance - DEFENSE_CLEARANCE_M))
+        if me.velocity.dot(towards) - allowed > ESCAPE_SLACK_MPS:
+            return True
+    return False
 
 
 def face_ball(world: World, number: int, params: NoParams = NoParams()) -> Command:
@@ -557,7 +701,9 @@ def best_pass(world: World, number: int, min_advance_m: float = -0.3) -> tuple[i
 
 __all__ = ["GENTLE_APPROACH_SPEED_MPS", "GoTo", "Kick", "ReflectiveKick", "around_circle",
            "ball_coming_to", "best_pass", "best_shot", "brake_before_defense_areas",
-           "defense_area_zones", "distance_to_defense_area", "enters_defense_area", "face_ball",
-           "go_to", "is_lined_up", "kick_ball", "kick_line", "out_of_circle",
-           "out_of_defense_areas", "power_for_speed", "reflective_kick", "robot_obstacles",
-           "safe_kick_power", "segment_meets_circle", "shot_obstacles", "turn_towards"]
+           "defense_area_zones", "distance_to_defense_area", "enters_defense_area",
+           "escaping_defense_area", "face_ball", "go_to", "goalkeepers_ball", "is_lined_up",
+           "kick_ball", "kick_line", "limit_turn_near_defense_areas", "off_ball_spot",
+           "out_of_circle", "out_of_defense_areas", "power_for_speed", "pushing_robot",
+           "reflective_kick", "robot_obstacles", "safe_kick_power", "segment_meets_circle",
+           "shot_obstacles", "turn_towards"]

@@ -19,8 +19,8 @@ from sim.referee import defense_area_distance
 from solutions import roles
 from solutions.kicking import reflective_kick_parameters, reflective_kick_pose
 from solutions.set_plays import KICKOFF_FORMATION
-from solutions.skills import (GoTo, Kick, around_circle, go_to, kick_ball,
-                              out_of_defense_areas, safe_kick_power)
+from solutions.skills import (GoTo, Kick, around_circle, go_to, goalkeepers_ball, kick_ball,
+                              off_ball_spot, out_of_defense_areas, safe_kick_power)
 
 FIELD = field_by_name()
 GOAL_X = -3.025
@@ -84,15 +84,75 @@ def test_a_target_in_our_defense_area_is_moved_out_for_a_field_player():
 
 def test_a_field_player_rushing_at_our_defense_area_is_braked_in_time():
     # At (-2.2, 0) the area (front at x = -2.525) is 0.325 m away; to stop 0.15 m before it
-    # at 2.5 m/s^2 the speed towards it may be sqrt(2 * 2.5 * 0.175) = 0.935 m/s. The target
-    # 0.15 m ahead asks for sqrt(2 * 2.5 * 0.15) = 0.866 m/s (under that), but the robot moves
-    # at 1.5 m/s already (> 0.935 + 0.2), so the command backs off by 1.5 - 0.935 = 0.565 m/s.
+    # at 1.5 m/s^2 the speed towards it may be sqrt(2 * 1.5 * 0.175) = 0.7246 m/s. The target
+    # 0.15 m ahead asks for sqrt(2 * 2.5 * 0.15) = 0.866 m/s: cut to 0.7246. The robot moves at
+    # 1.5 m/s already (0.775 too fast; it is 0.325 m > 2 x 0.15 m away, so no straight-out
+    # escape yet): the command backs off by that, at most 1 m/s: -0.7246 + 0.7754 = +0.0508.
     w = world(Vec2(-2.2, 0.0), None, me_velocity=Vec2(-1.5, 0.0))
     command = go_to(w, ME, GoTo(Vec2(-2.35, 0.0)))
-    assert command.velocity.x == pytest.approx(-math.sqrt(0.75) + (1.5 - math.sqrt(0.875)))
+    assert command.velocity.x == pytest.approx(-math.sqrt(0.525) + (1.5 - math.sqrt(0.525)))
+    assert command.velocity.y == pytest.approx(0.0, abs=1e-9)
     # far from the area nothing changes
     far = go_to(world(Vec2(0.0, 0.0), None, me_velocity=Vec2(-1.5, 0.0)), ME, GoTo(Vec2(-1.0, 0)))
     assert far.velocity.x == pytest.approx(-2.0)
+
+
+def test_a_robot_sliding_at_our_area_is_sent_straight_out_and_stops_turning():
+    # At (-2.28, 0): 0.245 m from the area (< 2 x 0.15 m), moving at it at 1.0 m/s while it
+    # may move at sqrt(2 * 1.5 * 0.095) = 0.534 m/s; it asks to go sideways along the area
+    # and turn. Told instead: straight out (+x) at 1.0 - 0.534 = 0.466 m/s, no turn.
+    w = world(Vec2(-2.28, 0.0), None, me_velocity=Vec2(-1.0, 0.0), heading=0.0)
+    command = go_to(w, ME, GoTo(Vec2(-2.3, 1.5), face_rad=2.0))
+    assert command.velocity.x == pytest.approx(1.0 - math.sqrt(2 * 1.5 * 0.095))
+    assert command.velocity.y == pytest.approx(0.0, abs=1e-9)
+    assert command.omega_radps == 0.0
+
+
+def test_a_robot_pushed_into_the_clearance_band_backs_out():
+    # At (-2.475, 0), 0.05 m from the area, at rest, its target on the clearance line just in
+    # front (-2.375): it drives out at 10 /s x (0.15 - 0.05) m = 1.0 m/s at least.
+    w = world(Vec2(-2.475, 0.0), None)
+    command = go_to(w, ME, GoTo(Vec2(-2.375, 0.0)))
+    assert command.velocity.x >= 1.0 - 1e-9
+    # a robot of theirs behind it drives it in at 0.8 m/s: it slips off sideways, along the
+    # area's edge, at 2 m/s (the unit vector of (+-1, 0.5) in the frame of the area: y across)
+    pushed = world(Vec2(-2.475, 0.02), None, me_velocity=Vec2(-0.8, 0.0), theirs=[Vec2(-2.30, 0.0)])
+    theirs = replace(pushed.their_robots[0], velocity=Vec2(-0.8, 0.0))
+    pushed = replace(pushed, their_robots=(theirs,))
+    slip = go_to(pushed, ME, GoTo(Vec2(-2.375, 0.0)))
+    assert slip.velocity.length == pytest.approx(2.0)
+    assert slip.velocity.x == pytest.approx(2.0 * 0.5 / math.hypot(1.0, 0.5))
+    assert slip.velocity.y == pytest.approx(2.0 / math.hypot(1.0, 0.5))   # away from it (+y)
+
+
+def test_near_our_area_a_fast_robot_turns_slowly():
+    # 0.5 m from the area (< 1 m), commanded 1.0 m/s: at most 1.5 / 1.0 = 1.5 rad/s of turn
+    # (the turn the heading error asks for: 4 /s x 1.5 rad = 6 rad/s); far away: 6 rad/s.
+    near = go_to(world(Vec2(-2.0, 0.8), None, heading=0.0, me_velocity=Vec2(0.0, 1.0)), ME,
+                 GoTo(Vec2(-2.0, 2.0), face_rad=1.5, max_speed_mps=1.0))
+    assert near.omega_radps == pytest.approx(1.5)
+    far = go_to(world(Vec2(0.0, 0.8), None, heading=0.0, me_velocity=Vec2(0.0, 1.0)), ME,
+                GoTo(Vec2(0.0, 2.0), face_rad=1.5, max_speed_mps=1.0))
+    assert far.omega_radps == pytest.approx(6.0)
+
+
+def test_a_ball_next_to_our_area_is_the_goalkeepers():
+    # The area's front is at x = -2.525: a ball 0.3 m in front of it (x = -2.225) is the
+    # goalkeeper's, 0.31 m is not; a field player then waits 0.45 m beyond the ball, on the
+    # line from our goal centre through it.
+    assert goalkeepers_ball(world(Vec2(), Vec2(-2.225, 0.0)))
+    assert not goalkeepers_ball(world(Vec2(), Vec2(-2.215, 0.0)))
+    spot = off_ball_spot(world(Vec2(), Vec2(-2.4, 0.3)), Vec2(9.0, 9.0))
+    away = Vec2(-2.4 - GOAL_X, 0.3).normalized()
+    assert spot.x == pytest.approx(-2.4 + 0.45 * away.x)
+    assert spot.y == pytest.approx(0.3 + 0.45 * away.y)
+    assert off_ball_spot(world(Vec2(), Vec2(0.0, 0.0)), Vec2(9.0, 9.0)) == Vec2(9.0, 9.0)
+    # and the goalkeeper comes out to clear it, slow as it is
+    keeper = role(roles.GoalkeeperRole, 1)
+    w = replace(world(Vec2(-2.9, 0.0), Vec2(-2.3, 0.2)), our_robots=(Robot(1, Vec2(-2.9, 0.0),
+                                                                          0.0),))
+    command = keeper.tick(w)
+    assert command.velocity.x > 0.5
 
 
 def test_walking_round_the_ball_circle_prefers_the_short_way():
