@@ -46,6 +46,10 @@ from framework.world.state import Team
 STUDENT = "student"
 """The team name that stands for the student's sandboxed team in a MatchConfig."""
 INSIDE_PORT = 40000
+"""The port the relay binds on the sandbox's own loopback (``plain``: any free port, as the
+relays of a team then share the host's loopback)."""
+RELAY_ADDRESS = "127.0.0.1:RELAY"
+"""Stands for the relay's address in the client's command line; the relay puts in its port."""
 MAX_DATAGRAM = 65535
 CLIENT_TIMEOUT_S = 90.0
 """How long a client waits for the server's first word: sandboxes start slowly on a busy
@@ -153,8 +157,9 @@ def _launch(args: argparse.Namespace) -> int:
         path = f"{sandbox.INSIDE_ROOT}:{sandbox.INSIDE_WORK}"
         team = f"{sandbox.INSIDE_WORK}/exercises"
     argv = [python, "-m", "framework.grading.team_match", "relay", "--fd", str(inside.fileno()),
+            "--port", str(0 if args.kind == "plain" else INSIDE_PORT),
             "--", python, "-m", "framework.cli", "client", "--team", team, "--color", args.color,
-            "--number", str(args.number), "--server", f"127.0.0.1:{INSIDE_PORT}",
+            "--number", str(args.number), "--server", RELAY_ADDRESS,
             "--seed", str(args.seed), "--timeout", str(CLIENT_TIMEOUT_S),
             "--log-level", "WARNING"]
     env = {"PYTHONPATH": path, "HOME": "/tmp", "PYTHONDONTWRITEBYTECODE": "1",
@@ -202,8 +207,10 @@ def _relay(args: argparse.Namespace) -> int:
     """Inside the sandbox: start the client and carry its datagrams over the socketpair."""
     pipe = socket.socket(fileno=args.fd)
     local = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    local.bind(("127.0.0.1", INSIDE_PORT))
-    client = subprocess.Popen(args.client)
+    local.bind(("127.0.0.1", args.port))
+    address = f"127.0.0.1:{local.getsockname()[1]}"
+    client = subprocess.Popen([address if part == RELAY_ADDRESS else part
+                               for part in args.client])
     peer = None
     with selectors.DefaultSelector() as selector:
         selector.register(pipe, selectors.EVENT_READ)
@@ -236,6 +243,7 @@ def main(argv: list[str] | None = None) -> int:
     launch.add_argument("--seed", type=int, default=0)
     relay = commands.add_parser("relay")
     relay.add_argument("--fd", type=int, required=True)
+    relay.add_argument("--port", type=int, default=INSIDE_PORT)
     relay.add_argument("client", nargs=argparse.REMAINDER)
     args = parser.parse_args(argv)
     if args.what == "relay":

@@ -1,16 +1,32 @@
 """The team exercise: a match against the baseline with the student's clients sandboxed.
 
-Short matches for speed (4 s, 2 robots a side, only the match as blue). What must hold:
-a team that plays gets a match result and points by the rule (win 3, draw 1, loss 0); its
-code cannot reach the host's loopback or the internet from inside the sandbox (a listener on
-the host's 127.0.0.1 sees no connection) and the match goes on; a team whose code does not
-even load (its package raises) is labelled ``crash`` with 0 points and is not an infrastructure error.
+Short matches for speed (4 s, 2 robots a side, only the match as blue), every team graded in
+ONE grade_all run. What must hold:
+
+* a team that plays gets a match result and points by the rule (win 3, draw 1, loss 0); its
+  code cannot reach the host's loopback or the internet from inside the sandbox (a listener on
+  the host's 127.0.0.1 sees no connection) and the match goes on; a team whose code does not
+  even load (its package raises) is labelled ``crash`` with 0 points and is not an
+  infrastructure error;
+* the reference (``solutions/*.py`` as a submission) scores clearly more than the untouched stub
+  (an empty submission) and a known-wrong team (the reference whose every kick goes at its own
+  goal). Why 4 s matches can tell them apart: blue kicks off first, and the reference's kicker
+  shoots at the safest goal point at once and scores (1:0 as blue for every seed 1-8 we tried);
+  the stub never kicks (its ``set_play`` and ``play`` only turn to the ball), so it cannot score,
+  and the wrong team's kicks only go at its own goal: at most a draw, 1 point, for both. (The
+  baseline needs its 10 s kick-off wait in the second half, so it scores nothing either in 4 s.)
+* the synthetic fault cases of ``submissions/team/`` (a field role that raises every tick, loops
+  for ever, calls ``sys.exit``, opens a socket) each get their label -- ``crash``, ``timeout``,
+  ``rule violation``, ``rule violation`` -- never an infrastructure error; their robot stands
+  still and the match is played to its end; none of them can win (they never kick): at most 1
+  point; and the other teams' grades in the same run are as above.
 """
 
 from __future__ import annotations
 
 import json
 import re
+import shutil
 import socket
 from pathlib import Path
 
@@ -23,6 +39,34 @@ from framework.grading.public import team
 from framework.grading.team_match import init_allowed
 
 REPO = Path(__file__).resolve().parents[2]
+SUBMISSIONS = Path(__file__).parent / "submissions" / "team"
+FAULTS = {  # submission -> (label, what the reason must name)
+    "raising": ("crash", "ZeroDivisionError"),
+    "endless_loop": ("timeout", "50 ms of CPU time"),
+    "sys_exit": ("rule violation", "sys.exit(3)"),
+    "socket": ("rule violation", "opened a network connection"),
+}
+OWN_GOAL = """
+
+# --- a known-wrong team: every kick goes at our own goal ---
+def _at_our_goal(self, world):
+    return kick_ball(world, self.number, Kick(world.our_goal, SHOT_POWER))
+
+
+_FieldRole.shoot_or_pass = _at_our_goal
+AttackerRole.set_play = _at_our_goal
+"""
+
+
+def as_submission(text: str) -> str:
+    return re.sub(r"^(\s*(?:from|import)\s+)solutions\.", r"\1exercises.", text, flags=re.M)
+
+
+def reference_team(folder: Path) -> None:
+    """Every solutions/*.py as a submission (a submission may bring any file of exercises/)."""
+    folder.mkdir(parents=True)
+    for path in sorted((REPO / "solutions").glob("*.py")):
+        (folder / path.name).write_text(as_submission(path.read_text()))
 needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewrap not installed")
 
 PROBE = """
@@ -45,11 +89,19 @@ def graded(tmp_path_factory):
     listener.bind(("127.0.0.1", 0))
     listener.listen(5)
     listener.setblocking(False)
+    port = listener.getsockname()[1]
+    shutil.copytree(SUBMISSIONS, subs)
+    (subs / "socket" / "targets.py").write_text(f"PORT = {port}\n")
     stub = (REPO / "exercises" / "roles.py").read_text()
     (subs / "prober").mkdir(parents=True)
-    (subs / "prober" / "roles.py").write_text(stub + PROBE.format(port=listener.getsockname()[1]))
+    (subs / "prober" / "roles.py").write_text(stub + PROBE.format(port=port))
     (subs / "crashing").mkdir()
     (subs / "crashing" / "__init__.py").write_text("raise RuntimeError('not ready')\n")
+    (subs / "stub").mkdir()                        # nothing submitted: the untouched stub
+    reference_team(subs / "reference")
+    reference_team(subs / "own_goal")
+    with open(subs / "own_goal" / "roles.py", "a") as stream:
+        stream.write(OWN_GOAL)
     patch = pytest.MonkeyPatch()
     patch.setattr(team, "PLAN", team.MatchPlan(duration_s=4.0, robots_per_team=2,
                                                connect_timeout_s=90.0))
@@ -107,3 +159,52 @@ def test_the_launcher_lets_no_robot_speak_for_another():
     assert not init_allowed(mine.replace(b"(number 2)", b"(number 3)"), "blue", 2)
     assert not init_allowed(b"(init (number 2) (blue) (number 3) junk", "blue", 2)
     assert init_allowed(b"(com (500 0 30))", "blue", 2)
+
+
+def match_points(check: dict) -> tuple[int, int, float]:
+    ours, theirs = map(int, re.search(r"(\d+):(\d+) against the baseline", check["reason"])
+                       .groups())
+    return ours, theirs, check["points"]
+
+
+@needs_bwrap
+def test_the_reference_team_wins_and_the_stub_and_a_wrong_team_score_clearly_less(graded):
+    out, summary, _ = graded
+    assert summary["infrastructure"] == {}
+    checks = {name: grade(out, name)["checks"][0] for name in ("reference", "stub", "own_goal")}
+    assert match_points(checks["reference"])[2] == 3.0, checks["reference"]["reason"]
+    assert checks["reference"]["label"] == "pass"
+    for name in ("stub", "own_goal"):
+        ours, theirs, points = match_points(checks[name])
+        assert ours == 0 and points <= 1.0, checks[name]["reason"]
+        assert checks[name]["label"] == "fail", checks[name]["reason"]   # no fault: just weak
+    stub = grade(out, "stub")
+    assert any("roles.py is missing" in note for note in stub["notes"])
+
+
+@needs_bwrap
+@pytest.mark.parametrize("student", sorted(FAULTS))
+def test_each_faulty_team_gets_its_label_its_robot_stands_still_and_the_match_goes_on(
+        graded, student):
+    out, summary, _ = graded
+    assert student not in summary["infrastructure"]
+    doc = grade(out, student)
+    label, named = FAULTS[student]
+    (check,) = doc["checks"]
+    ours, theirs, points = match_points(check)
+    assert (doc["faults"], check["label"]) == ([label], label), check["reason"]
+    assert named in check["reason"]
+    assert "stood still" in check["reason"] and "stopped during the match" not in check["reason"]
+    assert ours == 0 and points <= 1.0 and doc["score"] == points
+    played = float(re.search(r"in (\d+) s simulated", check["reason"]).group(1))
+    assert played >= 4.0                             # its 4 s of playing time, to full time
+    assert "came after the" not in check["reason"]   # no frame waited for: not even the loop
+
+
+def test_the_generated_stub_roles_keep_the_role_contract():
+    from framework.client.checks import check_role
+    import exercises.roles as stub
+
+    for name in ("AttackerRole", "BallGetterRole", "SupportRole", "PassCutterRole",
+                 "PassWaiterRole", "PassWaiter2Role", "GoalDefenderRole", "GoalkeeperRole"):
+        check_role(getattr(stub, name), number=2, budget_s=None).raise_if_failed()

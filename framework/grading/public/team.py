@@ -5,6 +5,14 @@ real match so a class of 200 is graded in hours, not days) with the student's cl
 sandbox (:mod:`framework.grading.team_match`). Points per match: 3 for a win, 1 for a draw, 0
 for a loss. The seed of each match comes from the grading seed, so a re-run plays the same
 matches.
+
+A match lost or drawn because of faults in the student's code is labelled like a function
+exercise's check: the student's clients log every fault of a role with its kind (``(fault:
+LABEL, ...)``, :mod:`framework.client.engine`: an exception ``crash``, over the per-frame CPU
+budget ``timeout``, ``sys.exit`` or the network ``rule violation``, a bad command ``illegal
+output``), and a client that ended during the match is a ``crash``. The logs are the student's
+own output, so they can only change the student's own label, never the points: those come from
+the trusted simulator and referee.
 """
 
 from __future__ import annotations
@@ -31,8 +39,18 @@ class MatchPlan:
 
 PLAN = MatchPlan()
 
+FAULT_RE = re.compile(r"\(fault: (crash|memory|timeout|rule violation|illegal output), seen "
+                      r"\d+ time\(s\)\)")
+LABEL_ORDER = ("rule violation", "timeout", "memory", "crash", "illegal output")
+"""Which label a match gets when its clients logged faults of several kinds (the first)."""
+MAX_LOG_BYTES = 2**20
+LOG_PREFIX_RE = re.compile(r"^\d{4}-\d\d-\d\d [\d:,]+ [A-Z]+ kickoff\.client: ", re.M)
+"""The time stamp and logger name of a client's log line, left out of the feedback."""
+
 
 def _client_log(folder, color: str, robots: int, limit: int = 800) -> str:
+    """The beginning and the end of what the first two robots that printed anything printed
+    (the beginning holds the first fault and where it happened)."""
     texts = []
     for number in range(1, robots + 1):
         path = folder / "clients" / f"{color}-{number}.log"
@@ -40,10 +58,30 @@ def _client_log(folder, color: str, robots: int, limit: int = 800) -> str:
             text = path.read_text(encoding="utf-8", errors="replace").strip()
         except OSError:
             continue
+        text = LOG_PREFIX_RE.sub("", text)
+        if len(text) > limit:
+            head = text[:limit // 2].rsplit("\n", 1)[0]
+            tail = text[-limit // 2:].split("\n", 1)[-1]
+            text = head + "\n...\n" + tail
         if text:
-            texts.append(f"[{color}-{number}] " + (text if len(text) <= limit
-                                                   else "..." + text[-limit:]))
+            texts.append(f"[{color}-{number}] " + text)
     return "\n".join(texts[:2])
+
+
+def _fault_labels(folder, color: str, robots: int) -> dict[str, int]:
+    """How many fault lines of each kind the student's clients logged (see the module doc)."""
+    counts: dict[str, int] = {}
+    for number in range(1, robots + 1):
+        path = folder / "clients" / f"{color}-{number}.log"
+        try:
+            with path.open("rb") as stream:
+                stream.seek(max(0, path.stat().st_size - MAX_LOG_BYTES))
+                text = stream.read().decode("utf-8", "replace")
+        except OSError:
+            continue
+        for label in FAULT_RE.findall(text):
+            counts[label] = counts.get(label, 0) + 1
+    return counts
 
 
 def match_against_baseline(color: Team):
@@ -56,7 +94,9 @@ def match_against_baseline(color: Team):
         session = ctx.session
         plan = PLAN
         work = session.scratch / f"team-{color.value}"
-        prepare_work(session.submission, work, session.files)
+        for note in prepare_work(session.submission, work, session.files):
+            if note not in session.notes:   # both matches prepare the same files
+                session.notes.append(note)
         team = SandboxedTeam(work, session.kind, session.slot,
                              Limits(cpu_s=max(60, int(plan.duration_s * 6)),
                                     memory_bytes=session.limits.memory_bytes))
@@ -111,10 +151,17 @@ def match_against_baseline(color: Team):
                        f"{crashed}); those robots stood still for the rest of it. What they "
                        f"printed:\n" + _client_log(folder, color.value, plan.robots_per_team))
         else:
-            printed = _client_log(folder, color.value, plan.robots_per_team)
-            if printed:
-                reason += "\nWhat your robots printed (e.g. a role that could not be used):\n" \
-                    + printed
+            faults = _fault_labels(folder, color.value, plan.robots_per_team)
+            if faults:
+                label = next(name for name in LABEL_ORDER if name in faults)
+                reason += (f"\nYour code had faults during the match ({', '.join(sorted(faults))}"
+                           f"); each time, that robot stood still for the frame. What your "
+                           f"robots printed:\n"
+                           + _client_log(folder, color.value, plan.robots_per_team))
+            else:
+                printed = _client_log(folder, color.value, plan.robots_per_team)
+                if printed:
+                    reason += "\nWhat your robots printed:\n" + printed
         return Verdict(ours > theirs, reason, label=label, points=points)
     return check
 
