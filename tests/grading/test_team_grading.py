@@ -208,3 +208,32 @@ def test_the_generated_stub_roles_keep_the_role_contract():
     for name in ("AttackerRole", "BallGetterRole", "SupportRole", "PassCutterRole",
                  "PassWaiterRole", "PassWaiter2Role", "GoalDefenderRole", "GoalkeeperRole"):
         check_role(getattr(stub, name), number=2, budget_s=None).raise_if_failed()
+
+
+def test_without_a_sandbox_each_robots_relay_gets_its_own_port(tmp_path):
+    # kind "plain" (kickoff check without bubblewrap): the relays of a team share the host's
+    # loopback, so each binds a free port and hands it to its client. Two at once, both carry
+    # a datagram each way.
+    import subprocess
+    import sys
+
+    from framework.grading.team_match import RELAY_ADDRESS
+    client = ("import socket, sys\nhost, port = sys.argv[1].split(':')\n"
+              "s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)\ns.settimeout(10)\n"
+              "s.sendto(b'hello', (host, int(port)))\nprint(s.recv(100).decode())\n")
+    pairs, relays = [], []
+    for _ in range(2):
+        outside, inside = socket.socketpair(socket.AF_UNIX, socket.SOCK_DGRAM)
+        relays.append(subprocess.Popen(
+            [sys.executable, "-m", "framework.grading.team_match", "relay", "--fd",
+             str(inside.fileno()), "--port", "0", "--", sys.executable, "-c", client,
+             RELAY_ADDRESS], pass_fds=(inside.fileno(),), stdout=subprocess.PIPE, cwd=REPO))
+        inside.close()
+        pairs.append(outside)
+    for outside in pairs:
+        outside.settimeout(20)
+        assert outside.recv(100) == b"hello"
+        outside.send(b"world")
+    for relay in relays:
+        output, _ = relay.communicate(timeout=20)
+        assert relay.returncode == 0 and output.decode().strip() == "world"
