@@ -2,7 +2,10 @@
 
 Expected grades are worked from the scenarios' geometry, not from the reference planner:
 every scenario but the free one has a robot on the straight line from start to target
-(``random_scenario`` puts one on the midpoint), so a straight-line planner touches it.
+(``random_scenario`` puts one on the midpoint), so a straight-line planner touches it. The
+fault cases of ``submissions/move_to/`` (a plan_path that raises, never returns, calls
+``sys.exit``, or goes straight through robots) and the planners built here from the stub are
+graded in one grade_all run.
 Points: public direct 1, detour 2, scenario_free 1, scenario_one 2, scenario_wall 2; hidden
 11 x 1 (framework/grading/public/move_to.py, instructor/hidden/move_to.py): 19 in all.
 """
@@ -11,6 +14,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -26,21 +30,27 @@ from framework.grading.sandbox import Limits
 from framework.grading.scenarios import MoveToScenario, judge, random_scenario, run_move_to
 
 REPO = Path(__file__).resolve().parents[2]
+SUBMISSIONS = Path(__file__).parent / "submissions" / "move_to"
 needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewrap not installed")
 
 STRAIGHT = "PlannedPath((tuple(start), tuple(target)), 0.0, 'direct', 1)"
 TAILS = {  # appended to the generated stub, replacing its plan_path
-    "hanging": f"    while obstacles:\n        pass\n    return {STRAIGHT}\n",
-    "raising": f"    if obstacles:\n        raise RuntimeError('no detour yet')\n"
-               f"    return {STRAIGHT}\n",
+    "hanging_on_obstacles": f"    while obstacles:\n        pass\n    return {STRAIGHT}\n",
+    "raising_on_obstacles": f"    if obstacles:\n        raise RuntimeError('no detour yet')\n"
+                            f"    return {STRAIGHT}\n",
     "illegal": "    return 'go right'\n",
 }
 EXPECTED = {
     "correct": (19, []),
     "stub": (2, []),                  # the stub drives straight: direct + scenario_free
-    "hanging": (2, ["timeout"]),      # the same two; every other call loops
-    "raising": (2, ["crash"]),
+    "hanging_on_obstacles": (2, ["timeout"]),      # the same two; every other call loops
+    "raising_on_obstacles": (2, ["crash"]),
     "illegal": (0, ["illegal output"]),
+    # submissions/move_to/ (their docstrings say why)
+    "raising": (0, ["crash"]),
+    "infinite_loop": (0, ["timeout"]),
+    "sys_exit": (0, ["rule violation"]),
+    "wrong": (2, []),                 # straight through: direct + scenario_free, as the stub
 }
 
 
@@ -54,7 +64,8 @@ def graded(tmp_path_factory):
     root = tmp_path_factory.mktemp("move_to")
     subs, out = root / "submissions", root / "out"
     stub = (REPO / "exercises" / "planning.py").read_text()
-    for name in EXPECTED:
+    shutil.copytree(SUBMISSIONS, subs)
+    for name in set(EXPECTED) - {p.name for p in SUBMISSIONS.iterdir()}:
         (subs / name).mkdir(parents=True)
     (subs / "correct" / "planning.py").write_text(solution_as_submission())
     (subs / "stub" / "planning.py").write_text(stub)
@@ -84,14 +95,14 @@ def test_each_planner_gets_its_expected_grade_and_label(graded, student):
 
 @needs_bwrap
 def test_a_fault_in_a_tick_is_labelled_and_the_scenario_goes_on(graded):
-    raising = {c["check_id"]: c for c in grade(graded["out"], "raising")["checks"]}
+    raising = {c["check_id"]: c for c in grade(graded["out"], "raising_on_obstacles")["checks"]}
     one = raising["scenario_one"]
     assert one["label"] == "crash" and "stood still" in one["reason"]
     assert "RuntimeError: no detour yet" in one["reason"]
     # the process survives an exception, so ticks go on failing: 60 in a row, then the grader
     # stops asking and the robot stands still for the remaining 5 s * 60 - 60 ticks
     assert "300 tick(s)" in one["reason"] and "From tick 59 on" in one["reason"]
-    hanging = {c["check_id"]: c for c in grade(graded["out"], "hanging")["checks"]}
+    hanging = {c["check_id"]: c for c in grade(graded["out"], "hanging_on_obstacles")["checks"]}
     assert hanging["scenario_one"]["label"] == "timeout"
     assert "From tick 0 on" in hanging["scenario_one"]["reason"]
     assert hanging["scenario_free"]["label"] == "pass"  # no obstacle: it answers at once
@@ -170,3 +181,15 @@ def test_kickoff_check_saves_the_replay_of_a_failed_scenario(tmp_path):
     assert "touched the obstacle robot at (0.00, 0.00)" in result.stdout
     replay = tmp_path / "pics" / "move_to-scenario_one.gif"
     assert replay.read_bytes()[:6] == b"GIF89a" and "replay: " in result.stdout
+
+
+@needs_bwrap
+def test_fault_reasons_name_the_problem_and_nothing_is_an_infrastructure_error(graded):
+    assert graded["summary"]["infrastructure"] == {}
+    assert sorted(graded["summary"]["students"]) == sorted(EXPECTED)
+    reasons = {name: " ".join(c["reason"] for c in grade(graded["out"], name)["checks"])
+               for name in ("raising", "infinite_loop", "sys_exit", "wrong")}
+    assert "IndexError" in reasons["raising"]
+    assert "did not answer within" in reasons["infinite_loop"]
+    assert "sys.exit(3)" in reasons["sys_exit"]
+    assert "touched the obstacle robot at (0.00, 0.00)" in reasons["wrong"]
