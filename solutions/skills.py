@@ -57,7 +57,13 @@ ESCAPE_MAX_MPS = 2.0
 KEEPER_BALL_M = 0.3
 """A ball this close to our defense area (m) is the goalkeeper's (:func:`goalkeepers_ball`)."""
 SCREEN_M = 0.45
-"""... and the field player nearest to it waits this far beyond it (m; :func:`off_ball_spot`)."""
+"""... and the field player nearest to it waits this far from it (m; :func:`off_ball_spot`),
+..."""
+SCREEN_TURN_RAD = 0.8
+"""... this far round (rad) from the line from our goal through the ball: out of the way of the
+opponents who drive at the ball from the field and push whatever is in between into our area
+(scripted chasers pushed 20 field players in in 120 situations when it waited on the line,
+13 at 0.8 rad)."""
 ROBOT_RADIUS_M = 0.0875
 """Our robots' radius (175 mm diameter, paper Table 1)."""
 NEAR_AREA_M = 1.0
@@ -416,16 +422,18 @@ def goalkeepers_ball(world: World) -> bool:
 
 def off_ball_spot(world: World, default: Vec2) -> Vec2:
     """Where a field player that may not play the ball waits: ``default``, except while the
-    ball is the goalkeeper's (:func:`goalkeepers_ball`) -- then ``SCREEN_M`` beyond the ball on
-    the line from our goal through it, between the ball and the opponents who come for it, and
-    out of the crowd at the edge of our area."""
+    ball is the goalkeeper's (:func:`goalkeepers_ball`) -- then ``SCREEN_M`` from the ball, on
+    the field side of it but ``SCREEN_TURN_RAD`` round from the line from our goal through it,
+    on the side of ``default``: out of the crowd at the edge of our area and out of the way of
+    the opponents who come for the ball."""
     if world.ball is None or not goalkeepers_ball(world):
         return default
     ball = world.ball.position
     away = (ball - world.our_goal).normalized()
     if away.length == 0.0:
         away = Vec2(1.0, 0.0)
-    return ball + away * SCREEN_M
+    side = 1.0 if away.cross(default - ball) >= 0.0 else -1.0
+    return ball + away.rotated(side * SCREEN_TURN_RAD) * SCREEN_M
 
 
 def pushing_robot(world: World, me, towards: Vec2) -> Vec2 | None:

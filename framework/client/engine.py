@@ -6,8 +6,9 @@ each ``see`` with exactly one ``com`` plus any ``say`` the role asked for:
 1. the communication layer's messages become a :class:`~framework.client.world.World` (our
    frame, SI units) in :class:`~framework.client.world.WorldModel`;
 2. the game layer (:mod:`framework.client.game`) follows the referee;
-3. the role layer (:mod:`framework.client.role_table`) picks this robot's role symbol, and the
-   team's class for it is made once and kept;
+3. the role layer (:mod:`framework.client.role_table`) picks this robot's role symbol, with
+   hysteresis (it remembers last frame's conditions in a ``RoleMemory``), and the team's class
+   for it is made once and kept;
 4. the role's ``tick`` (which uses tasks) gives a :class:`~framework.client.world.Command`.
 
 A role that raises, or returns something that is not a valid command, never stops the client:
@@ -40,7 +41,8 @@ import numpy as np
 from framework.client.contracts import Role
 from framework.client.game import GameConfig, GameLayer, GameState
 from framework.client.role_table import (GOALKEEPER, Distance, Relation, RoleConditions,
-                                         RoleTable, assign_role, role_table)
+                                         RoleMemory, RoleTable, assign_role_with_memory,
+                                         role_table)
 from framework.client.team import TeamSpec
 from framework.client.world import (STOP_COMMAND, Command, World, WorldModel, command_problems,
                                     command_to_com)
@@ -205,6 +207,7 @@ class RobotBrain:
         self.broken_roles: dict[str, str] = {}
         self.role: str | None = None
         self.conditions: RoleConditions | None = None
+        self.role_memory = RoleMemory()  # last frame's conditions, for the role hysteresis
         self.world: World | None = None
         self.stats: collections.Counter[str] = collections.Counter()
         self._events: list[tuple[str, object]] = []
@@ -298,10 +301,12 @@ class RobotBrain:
             return  # keep the role while the ball is hidden
         ball_position = world.ball.position if world.ball is not None else world.our_goal
         ours = {robot.number: robot.position for robot in world.our_robots}
-        symbol, self.conditions = assign_role(
+        symbol, self.conditions, memory = assign_role_with_memory(
             self.number, world.game.state is GameState.IN_PLAY, ball_position, ours,
             [robot.position for robot in world.their_robots], world.field.length_m, self.table,
-            self.team.goalkeeper)
+            self.team.goalkeeper, self.role_memory)
+        if world.ball is not None:  # a guessed ball (none seen yet) is not remembered
+            self.role_memory = memory
         if symbol != self.role:
             previous = self.roles.get(self.role) if self.role is not None else None
             if previous is not None:

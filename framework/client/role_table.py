@@ -12,6 +12,18 @@ In "In play" the role comes from the role table, looked up by four conditions:
 In every other game state the role comes from the rank alone (:attr:`RoleTable.by_rank`). The
 table, the symbols and the thresholds of the classes live in ``role_table.toml`` beside this
 module, the one place where they are defined. Everything here is a pure function.
+
+**Hysteresis** (ours; the paper looks the table up afresh every frame). Read afresh, the
+conditions flip every frame when two robots are almost equally far from the ball, or a distance
+or the ball sits on a class's or an area's boundary, and so do the roles. The client therefore
+keeps a :class:`RoleMemory` of the last frame's conditions and passes it to
+:func:`assign_role_with_memory`: a robot keeps its place in the ranking unless another is nearer
+to the ball by ``rank_margin_m``, and a distance class, a team's being near (the relation) or
+the ball's area changes only once the distance or the ball is past the boundary by its margin
+(``class_margins_m``, ``area_margin_m``). The margins live in ``[conditions]`` too; with no
+memory (the first frame, :func:`assign_role`) the conditions are the plain ones. Every client of
+a team sees the same frames and computes the same ranking, so the ranks stay consistent; a
+client that missed frames may disagree for as long as two distances stay within the margin.
 """
 
 from __future__ import annotations
@@ -27,9 +39,10 @@ from typing import Iterable, Mapping
 
 from framework.client.geometry import Vec2
 
-__all__ = ["AREAS", "Distance", "Relation", "RoleConditions", "RoleTable", "RoleTableConfig",
-           "assign_role", "ball_area", "conditions_for", "distance_class", "load_role_table",
-           "rank_of", "relation_of", "role_table"]
+__all__ = ["AREAS", "Distance", "Relation", "RoleConditions", "RoleMemory", "RoleTable",
+           "RoleTableConfig", "assign_role", "assign_role_with_memory", "ball_area",
+           "conditions_for", "distance_class", "load_role_table", "rank_of", "ranking",
+           "relation_of", "remembered_conditions", "role_table"]
 
 TABLE_FILE = Path(__file__).with_name("role_table.toml")
 GOALKEEPER = "GK"
@@ -63,12 +76,22 @@ class RoleTableConfig:
         near_m: up to this distance (m) a robot is near; a team is near when one robot is.
         middle_m: up to this distance (m) a robot is at middle distance; beyond, far.
         area_ends: where areas 0-4 end, as fractions of the field length from our goal line.
+        rank_margin_m: hysteresis: a robot keeps its place in the ranking unless another robot
+            is nearer to the ball by this much (m).
+        class_margins_m: hysteresis of the distance classes at possessed_m, near_m and
+            middle_m (m): a class changes once the distance is past the boundary by this much;
+            the margin at near_m is also the one of the relation.
+        area_margin_m: hysteresis of the ball's area (m): it changes once the ball is this far
+            past the band's end.
     """
 
     possessed_m: float = 0.13
     near_m: float = 0.50
     middle_m: float = 1.50
     area_ends: tuple[float, ...] = (1 / 6, 2 / 6, 3 / 6, 4 / 6, 5 / 6)
+    rank_margin_m: float = 0.0
+    class_margins_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    area_margin_m: float = 0.0
 
     def __post_init__(self) -> None:
         values = (self.possessed_m, self.near_m, self.middle_m)
@@ -81,6 +104,28 @@ class RoleTableConfig:
                                                   zip(ends, (*ends[1:], 1.0))):
             raise ValueError(f"role table conditions: area_ends must be {len(AREAS) - 1} "
                              f"increasing fractions between 0 and 1, found {list(ends)}")
+        margins = (self.rank_margin_m, self.area_margin_m, *self.class_margins_m)
+        if len(self.class_margins_m) != 3 or not all(math.isfinite(m) and m >= 0
+                                                     for m in margins):
+            raise ValueError("role table conditions: rank_margin_m, area_margin_m and the three "
+                             "class_margins_m must be metres >= 0, found "
+                             f"{self.rank_margin_m}, {self.area_margin_m}, "
+                             f"{list(self.class_margins_m)}")
+        bounds = self.class_bounds
+        # each class keeps a core that is reached from both sides: possessed below
+        # possessed_m - m0, near between possessed_m + m0 and near_m - m1, and so on
+        low = (0.0, *(bound + margin for bound, margin in zip(bounds, self.class_margins_m)))
+        high = tuple(bound - margin for bound, margin in zip(bounds, self.class_margins_m))
+        if not all(lo < hi for lo, hi in zip(low, high)):
+            raise ValueError("role table conditions: each class margin must be smaller than "
+                             "the class it leads into, e.g. possessed_m - class_margins_m[0] > 0 "
+                             f"and near_m + margin < middle_m - margin; found {list(bounds)} "
+                             f"with margins {list(self.class_margins_m)}")
+
+    @property
+    def class_bounds(self) -> tuple[float, float, float]:
+        """The distance class boundaries possessed_m, near_m, middle_m (m)."""
+        return (self.possessed_m, self.near_m, self.middle_m)
 
 
 @dataclass(frozen=True)
@@ -91,6 +136,27 @@ class RoleConditions:
     relation: Relation
     distance: Distance
     area: int
+
+
+@dataclass(frozen=True)
+class RoleMemory:
+    """What the role layer remembers of the last frame, for the hysteresis (see the module's
+    docstring). The empty memory ``RoleMemory()`` remembers nothing: the plain conditions.
+
+    Attributes:
+        order: RoboNums of the field players, nearest to the ball first (the goalkeeper left
+            out), as ranked last frame.
+        distance: this robot's distance class last frame.
+        area: the ball's area last frame.
+        ours_near: whether our team was near the ball (for the relation).
+        theirs_near: whether their team was.
+    """
+
+    order: tuple[int, ...] = ()
+    distance: Distance | None = None
+    area: int | None = None
+    ours_near: bool | None = None
+    theirs_near: bool | None = None
 
 
 @dataclass(frozen=True)
@@ -146,10 +212,16 @@ def load_role_table(path: Path = TABLE_FILE) -> RoleTable:
     symbols = dict(data["symbols"])
     conditions = dict(data["conditions"])
     try:
-        config = RoleTableConfig(possessed_m=float(conditions.pop("possessed_m")),
-                                 near_m=float(conditions.pop("near_m")),
-                                 middle_m=float(conditions.pop("middle_m")),
-                                 area_ends=tuple(float(v) for v in conditions.pop("area_ends")))
+        config = RoleTableConfig(
+            possessed_m=float(conditions.pop("possessed_m")),
+            near_m=float(conditions.pop("near_m")),
+            middle_m=float(conditions.pop("middle_m")),
+            area_ends=tuple(float(v) for v in conditions.pop("area_ends")),
+            # the hysteresis margins are optional: a table without them has none
+            rank_margin_m=float(conditions.pop("rank_margin_m", 0.0)),
+            class_margins_m=tuple(float(v) for v in conditions.pop("class_margins_m",
+                                                                    (0.0, 0.0, 0.0))),
+            area_margin_m=float(conditions.pop("area_margin_m", 0.0)))
     except KeyError as error:
         raise _fail(path, "[conditions]", f"lacks {error.args[0]}") from None
     except (TypeError, ValueError) as error:
@@ -246,6 +318,108 @@ def rank_of(number: int, distances: Mapping[int, float]) -> int:
     return sum(1 for other, d in distances.items() if (d, other) < mine)
 
 
+# --- the four conditions with hysteresis ----------------------------------------------------
+
+def ranking(distances: Mapping[int, float], previous: Iterable[int] = (),
+            margin_m: float = 0.0) -> tuple[int, ...]:
+    """The RoboNums of ``distances`` (RoboNum -> distance to the ball, m), nearest first.
+
+    Without a ``previous`` order: sorted by distance, a tie going to the lower RoboNum (as
+    :func:`rank_of`). With one: the robots keep their previous order unless one is nearer than
+    the robot ahead of it by more than ``margin_m``; robots new to the ranking are placed by
+    distance alone. (Adjacent swaps until none is due: each swap makes the sum of place x
+    distance grow by more than the margin, so it ends.)
+    """
+    known = [n for n in dict.fromkeys(previous) if n in distances]
+    kept = set(known)
+    order = known + sorted((n for n in distances if n not in kept),
+                           key=lambda n: (distances[n], n))
+
+    def before(a: int, b: int) -> bool:
+        """True if ``a`` must go ahead of ``b``, which is ahead of it now."""
+        if a in kept and b in kept:
+            return distances[a] + margin_m < distances[b]
+        return (distances[a], a) < (distances[b], b)
+
+    for _ in range(len(order) ** 2 + 1):
+        swapped = False
+        for i in range(len(order) - 1):
+            if before(order[i + 1], order[i]):
+                order[i], order[i + 1] = order[i + 1], order[i]
+                swapped = True
+        if not swapped:
+            break
+    return tuple(order)
+
+
+def kept_distance_class(distance_m: float, config: RoleTableConfig,
+                        previous: Distance | None) -> Distance:
+    """The distance class, with hysteresis: ``previous`` is kept while the distance is not past
+    either of its boundaries by that boundary's margin (``class_margins_m``)."""
+    fresh = distance_class(distance_m, config)
+    if previous is None or previous is fresh:
+        return fresh
+    index = list(Distance).index(previous)
+    bounds, margins = config.class_bounds, config.class_margins_m
+    above_low = index == 0 or distance_m > bounds[index - 1] - margins[index - 1]
+    below_high = index == len(bounds) or distance_m <= bounds[index] + margins[index]
+    return previous if above_low and below_high else fresh
+
+
+def kept_ball_area(ball_x_m: float, field_length_m: float, config: RoleTableConfig,
+                   previous: int | None) -> int:
+    """The ball's area, with hysteresis: ``previous`` is kept while the ball is not past
+    either of its ends by ``area_margin_m``."""
+    fresh = ball_area(ball_x_m, field_length_m, config)
+    if previous is None or previous == fresh:
+        return fresh
+    fraction = (ball_x_m + field_length_m / 2.0) / field_length_m
+    margin = config.area_margin_m / field_length_m
+    ends = config.area_ends
+    above_start = previous == 0 or fraction >= ends[previous - 1] - margin
+    below_end = previous == len(ends) or fraction < ends[previous] + margin
+    return previous if above_start and below_end else fresh
+
+
+def kept_near(distances: Iterable[float], config: RoleTableConfig,
+              previous: bool | None) -> bool:
+    """Whether a team is near the ball (one robot within ``near_m``), with hysteresis: a team
+    that was near stays near until all its robots are beyond ``near_m`` + the margin; a team
+    that was not becomes near once one is within ``near_m`` - the margin."""
+    nearest = min(distances, default=math.inf)
+    if previous is None:
+        return nearest <= config.near_m
+    margin = config.class_margins_m[1]
+    return nearest <= config.near_m + (margin if previous else -margin)
+
+
+def remembered_conditions(number: int, ball: Vec2, our_positions: Mapping[int, Vec2],
+                          their_positions: Iterable[Vec2], field_length_m: float,
+                          config: RoleTableConfig, goalkeeper: int | None = None,
+                          memory: RoleMemory = RoleMemory()
+                          ) -> tuple[RoleConditions, RoleMemory]:
+    """The four conditions of robot ``number`` with hysteresis, and the memory for the next
+    frame (the arguments as for :func:`conditions_for`). With the empty memory the conditions
+    are exactly those of :func:`conditions_for`."""
+    distances = {n: p.distance_to(ball) for n, p in our_positions.items()}
+    theirs = [p.distance_to(ball) for p in their_positions]
+    field_players = {n: d for n, d in distances.items() if n != goalkeeper}
+    order = ranking(field_players, memory.order, config.rank_margin_m)
+    if number in order:
+        rank = order.index(number)
+    else:  # the goalkeeper: ranked among the field players, as conditions_for does
+        rank = rank_of(number, {**field_players, number: distances[number]})
+    ours_near = kept_near(distances.values(), config, memory.ours_near)
+    theirs_near = kept_near(theirs, config, memory.theirs_near)
+    relation = {(False, False): Relation.NEITHER, (True, False): Relation.OURS,
+                (False, True): Relation.THEIRS, (True, True): Relation.BOTH}[
+        (ours_near, theirs_near)]
+    distance = kept_distance_class(distances[number], config, memory.distance)
+    area = kept_ball_area(ball.x, field_length_m, config, memory.area)
+    return (RoleConditions(rank, relation, distance, area),
+            RoleMemory(order, distance, area, ours_near, theirs_near))
+
+
 def conditions_for(number: int, ball: Vec2, our_positions: Mapping[int, Vec2],
                    their_positions: Iterable[Vec2], field_length_m: float,
                    config: RoleTableConfig, goalkeeper: int | None = None) -> RoleConditions:
@@ -284,3 +458,19 @@ def assign_role(number: int, in_play: bool, ball: Vec2, our_positions: Mapping[i
     if in_play:
         return table.lookup(conditions), conditions
     return table.role_by_rank(conditions.rank), conditions
+
+
+def assign_role_with_memory(number: int, in_play: bool, ball: Vec2,
+                            our_positions: Mapping[int, Vec2], their_positions: Iterable[Vec2],
+                            field_length_m: float, table: RoleTable,
+                            goalkeeper: int | None = None, memory: RoleMemory = RoleMemory()
+                            ) -> tuple[str, RoleConditions, RoleMemory]:
+    """:func:`assign_role` with hysteresis: the role symbol, the conditions it was chosen by,
+    and the memory to pass in next frame (see :func:`remembered_conditions`)."""
+    conditions, memory = remembered_conditions(number, ball, our_positions, their_positions,
+                                               field_length_m, table.config, goalkeeper, memory)
+    if number == goalkeeper:
+        return GOALKEEPER, conditions, memory
+    if in_play:
+        return table.lookup(conditions), conditions, memory
+    return table.role_by_rank(conditions.rank), conditions, memory

@@ -6,9 +6,10 @@ from pathlib import Path
 import pytest
 
 from framework.client.geometry import Vec2
-from framework.client.role_table import (TABLE_FILE, Distance, Relation, RoleTableConfig, assign_role,
+from framework.client.role_table import (TABLE_FILE, Distance, Relation, RoleMemory,
+                                         RoleTableConfig, assign_role, assign_role_with_memory,
                                          ball_area, distance_class, load_role_table, rank_of,
-                                         relation_of, role_table)
+                                         ranking, relation_of, role_table)
 from framework.world.field import field_by_name
 
 # Table 2 as the paper's text extraction gives it (shared/seeds/000_8386815807bed648.txt, the
@@ -180,4 +181,103 @@ def test_a_broken_table_file_is_refused_with_the_row_named(tmp_path):
         load_role_table(broken)
     broken.write_text(text.replace("near_m = 0.50", "near_m = 2.0"))
     with pytest.raises(ValueError, match="possessed_m < near_m < middle_m"):
+        load_role_table(broken)
+
+
+# --- hysteresis: scripted sequences of frames, roles worked out by hand ------------------------
+#
+# The margins of role_table.toml [conditions]: rank 0.10 m, classes 0.015 / 0.05 / 0.10 m at
+# possessed_m / near_m / middle_m (0.13 / 0.50 / 1.50 m), area 0.10 m. Field 6.05 m, goalkeeper
+# 1 on its line (3.4 m or more from the balls below), one opponent far away.
+
+KEEPER = Vec2(-2.9, 0.0)
+FAR_OPPONENT = [Vec2(3.0, -1.9)]
+
+
+def play_frames(number, frames, memory=True):
+    """The role symbols of robot ``number`` over ``frames`` (pairs: ball, our positions) with
+    the role layer's memory (as the client runs it) or read afresh each frame."""
+    table, kept, symbols = role_table(), RoleMemory(), []
+    for ball, ours in frames:
+        symbol, _, new = assign_role_with_memory(number, True, ball, {1: KEEPER, **ours},
+                                                 FAR_OPPONENT, LENGTH, table, 1,
+                                                 kept if memory else RoleMemory())
+        kept = new
+        symbols.append(symbol)
+    return symbols
+
+
+def test_the_margins_are_read_from_the_table_file():
+    config = role_table().config
+    assert config.rank_margin_m == 0.10
+    assert config.class_margins_m == (0.015, 0.05, 0.10)
+    assert config.area_margin_m == 0.10
+
+
+def test_a_robot_keeps_its_rank_unless_another_is_nearer_by_the_margin():
+    # Ball (0.5, 0): area 3 (3.525 / 6.05 = 0.583). Robot 2 at (0.5, d2), robot 3 at
+    # (0.5, -d3): both 0.5-1.5 m away (middle), nobody within 0.5 m (neither). Table: rank 0
+    # middle neither area 3 = BG, rank 1 = AT2.
+    #   d2    d3   | fresh: nearer  | kept: rank 0 is ...
+    #  0.80  0.85  |   2 -> BG      | 2 (first frame)            BG
+    #  0.85  0.80  |   3 -> AT2     | 2: 3 nearer by 0.05 < 0.10 BG
+    #  0.84  0.78  |   3 -> AT2     | 2: by 0.06                 BG
+    #  0.90  0.79  |   3 -> AT2     | 3: by 0.11 > 0.10          AT2
+    #  0.82  0.86  |   2 -> BG      | 3: 2 nearer by 0.04        AT2
+    ball = Vec2(0.5, 0.0)
+    frames = [(ball, {2: Vec2(0.5, d2), 3: Vec2(0.5, -d3)}) for d2, d3 in
+              [(0.80, 0.85), (0.85, 0.80), (0.84, 0.78), (0.90, 0.79), (0.82, 0.86)]]
+    assert play_frames(2, frames) == ["BG", "BG", "BG", "AT2", "AT2"]
+    assert play_frames(3, frames) == ["AT2", "AT2", "AT2", "BG", "BG"]
+    assert play_frames(2, frames, memory=False) == ["BG", "AT2", "AT2", "AT2", "BG"]
+
+
+def test_a_distance_class_and_the_relation_change_only_past_the_margin():
+    # One field player, robot 2 at (0.5, d), ball (0.5, 0), area 3; rank 0. Near (<= 0.50 m)
+    # also makes our team near (relation "ours"): rank 0 near ours area 3 = AT1; middle and
+    # nobody near (neither) = BG. With the memory, near lasts until d > 0.55 and comes back
+    # once d <= 0.45:
+    #   d:      0.48  0.53  0.54  0.56  0.47  0.44
+    #   fresh:  AT1   BG    BG    BG    AT1   AT1
+    #   kept:   AT1   AT1   AT1   BG    BG    AT1
+    frames = [(Vec2(0.5, 0.0), {2: Vec2(0.5, d)}) for d in (0.48, 0.53, 0.54, 0.56, 0.47, 0.44)]
+    assert play_frames(2, frames) == ["AT1", "AT1", "AT1", "BG", "BG", "AT1"]
+    assert play_frames(2, frames, memory=False) == ["AT1", "BG", "BG", "BG", "AT1", "AT1"]
+
+
+def test_the_ball_area_changes_only_past_the_margin():
+    # Area 4 ends at f = 0.8333, x = 0.8333 * 6.05 - 3.025 = 2.0165 m; the margin 0.10 m. Robot 2
+    # 1.0 m beside the ball (middle, neither): rank 0 middle neither = BG in area 4, AT1 in 5.
+    #   ball x:  1.98  2.03  2.10  2.13  1.95  1.90
+    #   fresh:   4     5     5     5     4     4
+    #   kept:    4     4     4     5     5     4      (4 until x > 2.1165, 5 until x < 1.9165)
+    frames = [(Vec2(x, 0.0), {2: Vec2(x, 1.0)}) for x in (1.98, 2.03, 2.10, 2.13, 1.95, 1.90)]
+    assert play_frames(2, frames) == ["BG", "BG", "BG", "AT1", "AT1", "BG"]
+    assert play_frames(2, frames, memory=False) == ["BG", "AT1", "AT1", "AT1", "BG", "BG"]
+
+
+def test_with_no_memory_the_conditions_are_the_plain_ones():
+    for number in OURS:
+        plain = assign_role(number, True, BALL, OURS, THEIRS, LENGTH, role_table(), 1)
+        kept = assign_role_with_memory(number, True, BALL, OURS, THEIRS, LENGTH, role_table(), 1)
+        assert kept[:2] == plain
+
+
+def test_the_ranking_keeps_close_robots_in_their_order_and_places_newcomers_by_distance():
+    distances = {2: 1.0, 3: 0.95, 4: 0.5, 5: 1.02}
+    # 3 is within 0.1 of 2 (stays behind it); 4 is 0.5 nearer than both (goes first); 5 is new
+    assert ranking(distances, (2, 3, 4), 0.1) == (4, 2, 3, 5)
+    assert ranking(distances) == (4, 3, 2, 5)
+    assert ranking({2: 1.0, 3: 1.0}) == (2, 3)    # a tie: the lower RoboNum
+
+
+def test_margins_that_would_swallow_a_class_are_refused(tmp_path):
+    text = TABLE_FILE.read_text()
+    broken = tmp_path / "table.toml"
+    broken.write_text(text.replace("class_margins_m = [0.015, 0.05, 0.10]",
+                                   "class_margins_m = [0.2, 0.05, 0.10]"))
+    with pytest.raises(ValueError, match="possessed_m - class_margins_m"):
+        load_role_table(broken)
+    broken.write_text(text.replace("rank_margin_m = 0.10", "rank_margin_m = -0.1"))
+    with pytest.raises(ValueError, match="metres >= 0"):
         load_role_table(broken)

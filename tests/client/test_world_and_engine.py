@@ -118,6 +118,23 @@ def test_the_brain_stops_in_halt_plays_after_force_start_and_says_its_role():
     assert says == []                                      # said once, not every frame
 
 
+def test_the_brain_remembers_the_conditions_so_close_robots_do_not_swap_roles():
+    # The frames of tests/client/test_role_table.py (rank hysteresis): ball (500, 0) mm, robot
+    # 2 at (500, d2), robot 3 at (500, -d3); 3 is nearer by 0.05 and 0.06 m (less than the
+    # 0.10 m margin: 2 keeps rank 0, BG), then by 0.11 m (2 becomes rank 1, AT2), then 2 is
+    # nearer by 0.04 m (stays AT2): one change of role where the plain lookup makes three.
+    brain = RobotBrain(resolve_team(TEAMS / "fixed"), Team.BLUE, 2, defend_positive=False)
+    brain.on_hear(msg.Hear(1.0, 99, msg.RefereeBox(ord("s"))))
+    played = []
+    for d2, d3 in [(0.80, 0.85), (0.85, 0.80), (0.84, 0.78), (0.90, 0.79), (0.82, 0.86)]:
+        brain.on_see(see(ball=(500.0, 0.0), robots=robots(
+            (1, -2900.0, 0.0), (2, 500.0, d2 * 1000), (3, 500.0, -d3 * 1000))
+            + [(Team.YELLOW, 1, 3000.0, -1900.0, 0.0)]))
+        played.append(brain.role)
+    assert played == ["BG", "BG", "BG", "AT2", "AT2"]
+    assert brain.stats["role.changes"] == 2                # the first role, and one change
+
+
 def test_the_brain_stops_a_robot_it_cannot_see():
     brain = RobotBrain(resolve_team(TEAMS / "fixed"), Team.BLUE, 4, defend_positive=False)
     brain.on_hear(msg.Hear(1.0, 99, msg.RefereeBox(ord("s"))))

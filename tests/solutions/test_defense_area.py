@@ -16,7 +16,7 @@ centre must never come within that distance (the referee judges the centre).
 
 What the old code did in these situations (commit da4dd51, the same scripts): the closest
 field player came 0.147, 0.211, 0.277 and 0.096 m *inside* the area; the new code keeps them
-0.33, 0.28, 0.15 and 0.14 m outside (measured when these tests were written).
+0.12 to 0.33 m outside (measured when these tests were written).
 """
 
 from __future__ import annotations

@@ -138,14 +138,17 @@ def test_near_our_area_a_fast_robot_turns_slowly():
 
 def test_a_ball_next_to_our_area_is_the_goalkeepers():
     # The area's front is at x = -2.525: a ball 0.3 m in front of it (x = -2.225) is the
-    # goalkeeper's, 0.31 m is not; a field player then waits 0.45 m beyond the ball, on the
-    # line from our goal centre through it.
+    # goalkeeper's, 0.31 m is not. A field player then waits 0.45 m from the ball, 0.8 rad
+    # round from the line from our goal centre through it, on its own side: ball (-2.4, 0.3),
+    # the line at atan2(0.3, 0.625) = 0.4475 rad, the player to the left of it (+y side):
+    # 1.2475 rad, (-2.4 + 0.45 cos 1.2475, 0.3 + 0.45 sin 1.2475) = (-2.2570, 0.7267).
     assert goalkeepers_ball(world(Vec2(), Vec2(-2.225, 0.0)))
     assert not goalkeepers_ball(world(Vec2(), Vec2(-2.215, 0.0)))
-    spot = off_ball_spot(world(Vec2(), Vec2(-2.4, 0.3)), Vec2(9.0, 9.0))
-    away = Vec2(-2.4 - GOAL_X, 0.3).normalized()
-    assert spot.x == pytest.approx(-2.4 + 0.45 * away.x)
-    assert spot.y == pytest.approx(0.3 + 0.45 * away.y)
+    spot = off_ball_spot(world(Vec2(), Vec2(-2.4, 0.3)), Vec2(-1.0, 2.0))
+    assert spot.x == pytest.approx(-2.2570, abs=1e-4)
+    assert spot.y == pytest.approx(0.7267, abs=1e-4)
+    right = off_ball_spot(world(Vec2(), Vec2(-2.4, 0.3)), Vec2(-1.0, -2.0))
+    assert right.y == pytest.approx(0.3 + 0.45 * math.sin(0.4475 - 0.8), abs=1e-4)
     assert off_ball_spot(world(Vec2(), Vec2(0.0, 0.0)), Vec2(9.0, 9.0)) == Vec2(9.0, 9.0)
     # and the goalkeeper comes out to clear it, slow as it is
     keeper = role(roles.GoalkeeperRole, 1)
