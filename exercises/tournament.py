@@ -17,7 +17,9 @@ import sys
 import time
 from pathlib import Path
 
-from framework.grading.match import MatchConfig, play_match
+from framework.grading.match import MatchConfig
+
+from exercises.role_flips import play_counting_roles
 
 TEAM = __package__ or "solutions"
 """This package's name: the team that plays (``solutions`` or ``exercises``)."""
@@ -27,7 +29,9 @@ def play(seeds: range, duration_s: float, out: Path, opponent: str = "baseline",
          progress=print) -> list[dict]:
     """Play ``2 * len(seeds)`` matches and return one row per match.
 
-    Each row: seed, our colour, our goals, theirs, our fouls, theirs, our possession (0-1), the
+    Each row: seed, our colour, our goals, theirs, our fouls, theirs, our second defenders in
+    our defense area (the fouls that give penalty kicks), our possession (0-1), our role
+    changes per robot per minute (all, and in "In play"; :mod:`solutions.role_flips`), the
     wall time (s), the real-time factor and the late answers (a client that missed the frame
     budget: then the match depends on the machine's load, not only on the seed).
     """
@@ -36,16 +40,23 @@ def play(seeds: range, duration_s: float, out: Path, opponent: str = "baseline",
         for ours in ("blue", "yellow"):
             blue, yellow = (TEAM, opponent) if ours == "blue" else (opponent, TEAM)
             started = time.perf_counter()
-            result = play_match(MatchConfig(blue, yellow, seed=seed, duration_s=duration_s),
-                                out / f"seed{seed}-{ours}")
+            result, roles = play_counting_roles(
+                MatchConfig(blue, yellow, seed=seed, duration_s=duration_s),
+                out / f"seed{seed}-{ours}")
             data = result.to_json()
+            minutes = result.simulated_s / 60.0
             theirs = "yellow" if ours == "blue" else "blue"
             row = {
                 "seed": seed, "we_play": ours,
                 "goals_for": data["score"][ours], "goals_against": data["score"][theirs],
                 "fouls_for": data["teams"][ours]["fouls"],
                 "fouls_against": data["teams"][theirs]["fouls"],
+                "second_defenders_for": data["teams"][ours]["fouls_by_kind"].get(
+                    "foul_multiple_defenders", 0),
                 "possession": data["teams"][ours]["possession"],
+                "role_changes_per_min": round(roles.per_robot_per_minute(ours, minutes), 2),
+                "role_changes_in_play_per_min": round(
+                    roles.per_robot_per_minute(ours, minutes, in_play_only=True), 2),
                 "wall_s": round(time.perf_counter() - started, 1),
                 "realtime_factor": data["realtime_factor"],
                 "late_answers": data["late_answers"],
@@ -62,10 +73,16 @@ def summary(rows: list[dict]) -> dict:
     draws = sum(r["goals_for"] == r["goals_against"] for r in rows)
     scored = sum(r["goals_for"] for r in rows)
     conceded = sum(r["goals_against"] for r in rows)
+    count = len(rows) or 1
     return {"matches": len(rows), "wins": wins, "draws": draws, "losses": len(rows) - wins - draws,
             "win_rate": wins / len(rows) if rows else 0.0, "goals_for": scored,
             "goals_against": conceded, "goal_difference": scored - conceded,
-            "mean_goal_difference": (scored - conceded) / len(rows) if rows else 0.0}
+            "mean_goal_difference": (scored - conceded) / len(rows) if rows else 0.0,
+            "fouls_for": sum(r.get("fouls_for", 0) for r in rows),
+            "second_defenders_for": sum(r.get("second_defenders_for", 0) for r in rows),
+            "role_changes_per_min": sum(r.get("role_changes_per_min", 0.0) for r in rows) / count,
+            "role_changes_in_play_per_min": sum(r.get("role_changes_in_play_per_min", 0.0)
+                                                for r in rows) / count}
 
 
 def markdown(rows: list[dict], opponent: str = "baseline") -> str:
@@ -82,6 +99,10 @@ def markdown(rows: list[dict], opponent: str = "baseline") -> str:
                  f"lost (win rate {s['win_rate']:.0%}); goals {s['goals_for']} : "
                  f"{s['goals_against']} (difference {s['goal_difference']:+d}, "
                  f"{s['mean_goal_difference']:+.2f} a match).")
+    lines.append(f"Fouls by {TEAM}: {s['fouls_for']}, of them {s['second_defenders_for']} second "
+                 f"defenders in our defense area (penalty kicks). Role changes: "
+                 f"{s['role_changes_per_min']:.1f} per robot per minute "
+                 f"({s['role_changes_in_play_per_min']:.1f} in \"In play\").")
     return "\n".join(lines)
 
 

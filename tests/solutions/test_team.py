@@ -2,7 +2,8 @@
 one client process per robot), and the tournament's bookkeeping.
 
 The match is small (two robots a side, 5 simulated seconds) so the test stays quick; it is
-played twice with the same seed, and lockstep makes the two byte-identical.
+played twice with the same seed, the second time on the server core that counts the role
+announcements (:mod:`solutions.role_flips`), and lockstep makes the two byte-identical.
 """
 
 from __future__ import annotations
@@ -10,19 +11,26 @@ from __future__ import annotations
 import json
 
 from framework.grading.match import MatchConfig, play_match
-from solutions import tournament
+from solutions import role_flips, tournament
 
 
 def test_a_short_match_runs_without_client_errors_and_repeats_exactly(tmp_path):
     config = MatchConfig("solutions", "baseline", seed=3, duration_s=5.0, robots_per_team=2)
     results = []
     for run in ("a", "b"):
-        play_match(config, tmp_path / run)
+        if run == "a":
+            play_match(config, tmp_path / run)
+        else:   # the same match on the server core that counts the role announcements
+            _, roles = role_flips.play_counting_roles(config, tmp_path / run)
         results.append(json.loads((tmp_path / run / "result.json").read_text()))
         logs = "".join(p.read_text() for p in (tmp_path / run / "clients").glob("*.log"))
         # a role that raises or returns a bad command is logged as "the robot stands still"
         assert "stands still" not in logs and "Traceback" not in logs, logs[:2000]
     first, second = results
+    # every robot announced its role at least once (blue defends +x in the first half: its
+    # robots' roles come from the rank alone while the ball is dead, then from the table)
+    assert {(team, number) for team, number, _, _ in roles.says} == {
+        ("blue", 1), ("blue", 2), ("yellow", 1), ("yellow", 2)}
     assert all(code == 0 for code in first["clients"].values()), first["clients"]
     assert first["late_answers"] == 0
     assert first["events"] == second["events"]
@@ -47,3 +55,25 @@ def test_the_tournament_summary_counts_by_hand():
     table = tournament.markdown(rows)
     assert "| 0 | yellow | 1 : 1 | 0 : 2 | 50% |" in table
     assert "3 matches: 1 won, 1 drawn, 1 lost (win rate 33%)" in table
+    # rows with the second defenders and the role changes: summed and averaged
+    rows[0].update(second_defenders_for=1, role_changes_per_min=6.0,
+                   role_changes_in_play_per_min=3.0)
+    rows[1].update(second_defenders_for=0, role_changes_per_min=3.0,
+                   role_changes_in_play_per_min=1.5)
+    summary = tournament.summary(rows)
+    assert (summary["fouls_for"], summary["second_defenders_for"]) == (1, 1)
+    assert summary["role_changes_per_min"] == 3.0           # (6 + 3 + 0) / 3
+    assert "1 second defenders" in tournament.markdown(rows)
+
+
+def test_role_changes_are_counted_per_robot_from_the_announcements():
+    # robot 2: BG (first, no change) -> BG (a new game state only) -> AT1 in play -> GD out
+    # of play: 2 changes, 1 in play; robot 3: AT2 only: 0. Mean over 2 robots in 0.5 min:
+    # (2 + 0) / 2 / 0.5 = 2 per robot per minute, 1 in play. Yellow's are not ours.
+    record = role_flips.RoleChanges([("blue", 2, "BG", 0), ("blue", 3, "AT2", 3),
+                                     ("blue", 2, "BG", 3), ("yellow", 2, "PC", 3),
+                                     ("blue", 2, "AT1", 3), ("blue", 2, "GD", 0)])
+    assert record.changes("blue") == {2: 2, 3: 0}
+    assert record.changes("blue", in_play_only=True) == {2: 1, 3: 0}
+    assert record.per_robot_per_minute("blue", 0.5) == 2.0
+    assert record.per_robot_per_minute("blue", 0.5, in_play_only=True) == 1.0
