@@ -331,12 +331,13 @@ class RobotBrain:
                                 f"from framework.student.Role")
             rng = np.random.default_rng(self._seed.spawn(1)[0])
             role = cls(self.number, rng)
-        except Exception as error:
+        except (Exception, SystemExit) as error:   # sys.exit at import: the client goes on
             self.broken_roles[symbol] = f"{type(error).__name__}: {error}"
             self.stats["role.broken"] += 1
+            label = "rule violation" if isinstance(error, SystemExit) else "crash"
             log.error("robot %s %d: role %s cannot be used, the robot stands still while it "
-                      "has this role: %s (fault: crash, seen 1 time(s))", self.color.value,
-                      self.number, symbol, self.broken_roles[symbol])
+                      "has this role: %s (fault: %s, seen 1 time(s))", self.color.value,
+                      self.number, symbol, self.broken_roles[symbol], label)
             return None
         self.roles[symbol] = role
         return role

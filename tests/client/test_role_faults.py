@@ -132,3 +132,13 @@ def test_a_command_that_is_not_valid_is_logged_as_illegal_output(tmp_path, caplo
     with caplog.at_level(logging.WARNING, "kickoff.client"):
         com, _ = brain.on_see(FRAME)
     assert com.vel_mmps == 0.0 and "(fault: illegal output" in caplog.text
+
+
+def test_a_role_module_calling_sys_exit_when_imported_is_a_broken_role_not_the_end(tmp_path,
+                                                                                   caplog):
+    brain = brain_playing(team_of(tmp_path, "return Command()", header="import sys\nsys.exit(4)\n"))
+    with caplog.at_level(logging.WARNING, "kickoff.client"):
+        com, _ = brain.on_see(FRAME)
+        com, _ = brain.on_see(FRAME)
+    assert com.vel_mmps == 0.0 and brain.stats["role.broken"] == 1
+    assert "SystemExit: 4" in caplog.text and "(fault: rule violation" in caplog.text
