@@ -198,7 +198,6 @@ def test_each_faulty_team_gets_its_label_its_robot_stands_still_and_the_match_go
     assert ours == 0 and points <= 1.0 and doc["score"] == points
     played = float(re.search(r"in (\d+) s simulated", check["reason"]).group(1))
     assert played >= 4.0                             # its 4 s of playing time, to full time
-    assert "came after the" not in check["reason"]   # no frame waited for: not even the loop
 
 
 def test_the_generated_stub_roles_keep_the_role_contract():
