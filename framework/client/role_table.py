@@ -41,8 +41,9 @@ from framework.client.geometry import Vec2
 
 __all__ = ["AREAS", "Distance", "Relation", "RoleConditions", "RoleMemory", "RoleTable",
            "RoleTableConfig", "assign_role", "assign_role_with_memory", "ball_area",
-           "conditions_for", "distance_class", "load_role_table", "rank_of", "ranking",
-           "relation_of", "remembered_conditions", "role_table"]
+           "conditions_for", "distance_class", "kept_ball_area", "kept_distance_class",
+           "kept_near", "load_role_table", "rank_of", "ranking", "relation_of",
+           "remembered_conditions", "role_table"]
 
 TABLE_FILE = Path(__file__).with_name("role_table.toml")
 GOALKEEPER = "GK"
@@ -328,7 +329,7 @@ def ranking(distances: Mapping[int, float], previous: Iterable[int] = (),
     :func:`rank_of`). With one: the robots keep their previous order unless one is nearer than
     the robot ahead of it by more than ``margin_m``; robots new to the ranking are placed by
     distance alone. (Adjacent swaps until none is due: each swap makes the sum of place x
-    distance grow by more than the margin, so it ends.)
+    distance grow, by more than the margin for two ranked robots, so it ends.)
     """
     known = [n for n in dict.fromkeys(previous) if n in distances]
     kept = set(known)
