@@ -3,9 +3,9 @@
 Short matches for speed (4 s, 2 robots a side, only the match as blue), every team graded in
 ONE grade_all run. What must hold:
 
-* a team that plays gets a match result and points by the rule (win 3, draw 1, loss 0); its
-  code cannot reach the host's loopback or the internet from inside the sandbox (a listener on
-  the host's 127.0.0.1 sees no connection) and the match goes on; a team whose code does not
+* a team that plays gets a match result and points by the rule (win 3, draw with a shot on
+  target 1, otherwise 0); its code cannot reach the host's loopback or the internet from inside
+  the sandbox (a listener on the host's 127.0.0.1 sees no connection) and the match goes on; a team whose code does not
   even load (its package raises) is labelled ``crash`` with 0 points and is not an
   infrastructure error;
 * the reference (``solutions/*.py`` as a submission) scores clearly more than the untouched stub
@@ -131,7 +131,8 @@ def test_a_sandboxed_team_plays_and_gets_points_by_the_result(graded):
     check = grade(out, "prober")["checks"][0]
     ours, theirs = map(int, re.search(r"(\d+):(\d+) against the baseline", check["reason"])
                        .groups())
-    want = 3.0 if ours > theirs else 1.0 if ours == theirs else 0.0
+    shots = int(re.search(r"your shots on target: (\d+)", check["reason"]).group(1))
+    want = 3.0 if ours > theirs else (1.0 if shots else 0.0) if ours == theirs else 0.0
     assert check["points"] == want and check["max_points"] == 3.0
     assert check["label"] == ("pass" if ours > theirs else "fail"), check["reason"]
 
@@ -176,7 +177,7 @@ def test_the_reference_team_wins_and_the_stub_and_a_wrong_team_score_clearly_les
     assert checks["reference"]["label"] == "pass"
     for name in ("stub", "own_goal"):
         ours, theirs, points = match_points(checks[name])
-        assert ours == 0 and points <= 1.0, checks[name]["reason"]
+        assert ours == 0 and points == 0.0, checks[name]["reason"]  # no win, no shot on target
         assert checks[name]["label"] == "fail", checks[name]["reason"]   # no fault: just weak
     stub = grade(out, "stub")
     assert any("roles.py is missing" in note for note in stub["notes"])

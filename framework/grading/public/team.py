@@ -2,8 +2,9 @@
 
 Each match is :data:`PLAN` (20 s of simulated play, 3 robots a side: shorter and smaller than a
 real match so a class of 200 is graded in hours, not days) with the student's clients in the
-sandbox (:mod:`framework.grading.team_match`). Points per match: 3 for a win, 1 for a draw, 0
-for a loss. The seed of each match comes from the grading seed, so a re-run plays the same
+sandbox (:mod:`framework.grading.team_match`). Points per match: 3 for a win, 1 for a draw in
+which the student's team shot at the goal at least once, 0 for a loss or a draw without a shot
+(a team that only stands in its half draws 0:0 with the baseline: that is no team yet). The seed of each match comes from the grading seed, so a re-run plays the same
 matches.
 
 A match lost or drawn because of faults in the student's code is labelled like a function
@@ -126,16 +127,18 @@ def match_against_baseline(color: Team):
         other = Team.YELLOW if color is Team.BLUE else Team.BLUE
         theirs = result.teams[other].goals
         fouls = result.teams[color].fouls
+        shots = result.teams[color].shots
         if ours > theirs:
             points, outcome = plan.win_points, "won"
         elif ours == theirs:
-            points, outcome = plan.draw_points, "drew"
+            points, outcome = (plan.draw_points if shots else 0.0), "drew"
         else:
             points, outcome = 0.0, "lost"
         reason = (f"as {color.value}: {outcome} {ours}:{theirs} against the baseline in "
                   f"{result.simulated_s:.0f} s simulated ({plan.robots_per_team} robots a side, "
-                  f"seed {seed}); your fouls: {fouls}; {points:g} points (win "
-                  f"{plan.win_points:g}, draw {plan.draw_points:g}, loss 0)")
+                  f"seed {seed}); your shots on target: {shots}; your fouls: {fouls}; "
+                  f"{points:g} points (win {plan.win_points:g}, draw {plan.draw_points:g} if "
+                  f"your team shot at the goal at least once, otherwise 0; loss 0)")
         if result.late_answers:
             reason += (f"\n{result.late_answers} answer(s) of the match's clients came after the "
                        f"{plan.budget_s:g} s wait of a frame (a slow client, or a busy grading "
