@@ -42,7 +42,10 @@ class Chaser(Role):
         if state is not GameState.IN_PLAY and not (state is GameState.SET_PLAY
                                                    and world.game.set_play_ours):
             away = me.position - ball
-            if away.length >= KEEP_AWAY_M:
+            # At a kick-off (Pre set play) every robot must be in its own half: one that is
+            # not walks back even if it is far enough from the ball.
+            outside_half = state is GameState.PRE_SET_PLAY and me.position.x > -0.15
+            if away.length >= KEEP_AWAY_M and not outside_half:
                 return Command.stop()
             if away.length < 1e-6:
                 away = Vec2(-1.0, 0.0)
