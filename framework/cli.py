@@ -150,6 +150,9 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(default 20; the target is stated for 600)")
     bench_server.add_argument("--fuzz", type=int, default=100_000, metavar="N",
                               help="malformed datagrams to fire at the core (default 100000)")
+    bench_server.add_argument("--nice", type=int, default=0, metavar="N",
+                              help="run the real-time server (not its load) at this niceness, "
+                                   "-20..19 (below 0 needs root; default 0)")
     bench_server.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     _add_logging(bench_server, default="WARNING")
     for name in COMMAND_MODULES:

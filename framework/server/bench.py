@@ -14,8 +14,10 @@
 from __future__ import annotations
 
 import asyncio
+import gc
 import json
 import logging
+import os
 import random
 import statistics
 import subprocess
@@ -59,6 +61,10 @@ def bench_core(frames: int) -> dict:
     coms = [msg.Com(1000.0 + k % 7, 45.0, 30.0, 0, 0, 0).encode() for k in range(frames)]
     see_part, com_part, whole = [], [], []
     clock = time.perf_counter
+    # As RealtimeServer.run does before serving: the heap built at start-up is frozen, so that
+    # the garbage collector's full passes do not walk it (see framework/server/realtime.py).
+    gc.collect()
+    gc.freeze()
     for k in range(frames):
         now = k / 60
         t0 = clock()
@@ -74,6 +80,7 @@ def bench_core(frames: int) -> dict:
         see_part.append(t1 - t0)
         com_part.append(t2 - t1)
         whole.append(t2 - t0)
+    gc.unfreeze()
     warm = frames // 10  # the filters start up in the first frames
     return {"frames": frames - warm, "clients": len(addresses),
             "frame": _summary_us(whole[warm:]),
@@ -185,7 +192,7 @@ async def _sample_cpu(samples: list, clock, period_s: float = 1.0) -> None:
         await asyncio.sleep(period_s)
 
 
-async def _realtime(duration_s: float, clients: int) -> dict:
+async def _realtime(duration_s: float, clients: int, nice: int = 0) -> dict:
     core = ServerCore(ServerConfig(), start_time=time.monotonic())
     server = RealtimeServer(core, ("127.0.0.1", 0), vision=parse_udp_url("udp://127.0.0.1:0"))
     vision_port = server.vision_sock.getsockname()[1]
@@ -193,6 +200,9 @@ async def _realtime(duration_s: float, clients: int) -> dict:
         sys.executable, "-m", "framework.server.loadgen", "--server-port",
         str(server.client_port), "--vision-port", str(vision_port), "--clients", str(clients),
         "--duration", str(duration_s), stdout=subprocess.PIPE)
+    if nice:
+        # Only this process (the server): the load stays at the niceness it was started with.
+        os.setpriority(os.PRIO_PROCESS, 0, nice)
     samples: list = []
     sampler = asyncio.ensure_future(_sample_cpu(samples, server.clock))
     stats = await server.run(duration_s + 0.5)
@@ -202,7 +212,7 @@ async def _realtime(duration_s: float, clients: int) -> dict:
     out, _ = await load.communicate()
     server.close()
     report = json.loads(out.decode().strip().splitlines()[-1])
-    return {"duration_s": duration_s, "clients": clients, "cycles": stats.cycles,
+    return {"duration_s": duration_s, "clients": clients, "nice": nice, "cycles": stats.cycles,
             "missed_cycles": stats.missed_cycles,
             "frames_from_vision": stats.frames_from_vision,
             "frames_from_timer": stats.frames_from_timer,
@@ -217,6 +227,10 @@ async def _realtime(duration_s: float, clients: int) -> dict:
 
 
 def run_server_bench(args) -> int:
+    if not -20 <= args.nice <= 19:
+        print(f"kickoff bench server: --nice must be in -20..19, not {args.nice}",
+              file=sys.stderr)
+        return 2
     results = {}
     print(f"core: {args.frames} frames, 10 clients ...", flush=True)
     results["core"] = core = bench_core(args.frames)
@@ -232,7 +246,7 @@ def run_server_bench(args) -> int:
     if args.realtime > 0:
         print(f"real time: {args.realtime:g} s with 10 client processes' worth of load ...",
               flush=True)
-        results["realtime"] = rt = asyncio.run(_realtime(args.realtime, 10))
+        results["realtime"] = rt = asyncio.run(_realtime(args.realtime, 10, args.nice))
         print(f"  {rt['cycles']} cycles, missed {rt['missed_cycles']}; frames from vision "
               f"{rt['frames_from_vision']}, from the timer {rt['frames_from_timer']}")
         if rt["vision_to_last_see"]:
