@@ -13,6 +13,7 @@ import asyncio
 import importlib
 import json
 import logging
+import os
 import sys
 import time
 
@@ -61,6 +62,27 @@ def _port(text: str) -> int:
     if not text.isdigit() or not 0 <= int(text) <= 65535:
         raise argparse.ArgumentTypeError(f"{text!r} is not a port number (0-65535)")
     return int(text)
+
+
+def _niceness(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not -20 <= value <= 19:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a niceness (-20 to 19)")
+    return value
+
+
+def set_niceness(value: int, program: str) -> bool:
+    """Give this process the niceness ``value``; False (and a message) if not allowed."""
+    try:
+        os.setpriority(os.PRIO_PROCESS, 0, value)
+    except PermissionError:
+        print(f"{program}: --nice {value}: not allowed; a niceness below 0 needs root (or "
+              f"CAP_SYS_NICE). Run it with sudo, or leave --nice out.", file=sys.stderr)
+        return False
+    return True
 
 
 def _udp_or_none(what: str):
@@ -130,6 +152,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="disconnect a client silent for S seconds (default 1.0)")
     server.add_argument("--duration", type=_positive, default=None, metavar="S",
                         help="stop after S seconds (default: run until Ctrl-C)")
+    server.add_argument("--nice", type=_niceness, default=0, metavar="N",
+                        help="run at this niceness, -20 (first in line for the CPU) to 19; on "
+                             "a shared computer -20 keeps other programs from delaying the 60 Hz "
+                             "cycle (below 0 needs root; default 0: unchanged)")
     from framework.gui.cli import add_gui_options
     add_gui_options(server, "the server (field, clients, manual control, connection log)")
     _add_logging(server)
@@ -150,7 +176,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(default 20; the target is stated for 600)")
     bench_server.add_argument("--fuzz", type=int, default=100_000, metavar="N",
                               help="malformed datagrams to fire at the core (default 100000)")
-    bench_server.add_argument("--nice", type=int, default=0, metavar="N",
+    bench_server.add_argument("--nice", type=_niceness, default=0, metavar="N",
                               help="run the real-time server (not its load) at this niceness, "
                                    "-20..19 (below 0 needs root; default 0)")
     bench_server.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
@@ -198,6 +224,9 @@ def run_server(args: argparse.Namespace) -> int:
                                 referees=referees, radio=radio)
     except OSError as error:
         print(f"kickoff server: {error}", file=sys.stderr)
+        return 2
+    if args.nice and not set_niceness(args.nice, "kickoff server"):
+        server.close()
         return 2
     log.info("serving clients on udp://%s:%d; vision %s; referee %s; radio blue %s, yellow %s",
              args.bind, server.client_port, args.vision or "none",

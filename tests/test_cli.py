@@ -14,7 +14,7 @@ KICKOFF = [sys.executable, "-m", "framework.cli"]
 def test_server_help_explains_every_option():
     text = build_parser()._subparsers._group_actions[0].choices["server"].format_help()
     for option in ("--vision", "--referee", "--refbox", "--radio-blue", "--radio-yellow",
-                   "--port", "--bind", "--field", "--client-timeout", "--log-level",
+                   "--port", "--bind", "--field", "--client-timeout", "--nice", "--log-level",
                    "--log-format"):
         assert option in text
     assert "224.5.23.2:10020" in text and "10700" in text and "serial:/dev/ttyUSB0" in text
@@ -26,6 +26,9 @@ def test_server_help_explains_every_option():
     (["server", "--client-timeout", "-1"], "must be greater than 0"),
     (["server", "--radio-blue", "carrier-pigeon"], "serial:"),
     (["server", "--field", "moon"], "invalid choice"),
+    (["server", "--nice", "-21"], "not a niceness (-20 to 19)"),
+    (["server", "--nice", "fast"], "not a whole number"),
+    (["bench", "server", "--nice", "20"], "not a niceness (-20 to 19)"),
 ])
 def test_bad_options_are_refused_with_the_reason(argv, complaint):
     result = subprocess.run(KICKOFF + argv, capture_output=True, text=True, timeout=60)
@@ -44,3 +47,16 @@ def test_the_server_runs_and_logs_json():
     assert lines[0]["message"].startswith("serving clients on udp://127.0.0.1:")
     assert "stopped after" in lines[-1]["message"]
     assert all(line["logger"] == "kickoff.server" for line in lines)
+
+
+def test_a_nicer_server_runs_and_a_forbidden_niceness_is_explained():
+    """Raising the niceness is always allowed; lowering it needs root (setpriority(2))."""
+    base = KICKOFF + ["server", "--vision", "udp://127.0.0.1:0", "--referee", "none",
+                      "--bind", "127.0.0.1", "--port", "0", "--duration", "0.3"]
+    assert subprocess.run(base + ["--nice", "5"], capture_output=True, timeout=60).returncode == 0
+    unprivileged = subprocess.run(["setpriv", "--reuid", "65534", "--regid", "65534",
+                                   "--clear-groups", "--inh-caps=-all", "--bounding-set=-all",
+                                   *base, "--nice", "-5"], capture_output=True, text=True,
+                                  timeout=60)
+    assert unprivileged.returncode == 2, unprivileged.stderr
+    assert "--nice -5: not allowed; a niceness below 0 needs root" in unprivileged.stderr

@@ -17,7 +17,6 @@ import asyncio
 import gc
 import json
 import logging
-import os
 import random
 import statistics
 import subprocess
@@ -202,7 +201,12 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0) -> dict:
         "--duration", str(duration_s), stdout=subprocess.PIPE)
     if nice:
         # Only this process (the server): the load stays at the niceness it was started with.
-        os.setpriority(os.PRIO_PROCESS, 0, nice)
+        from framework.cli import set_niceness
+        if not set_niceness(nice, "kickoff bench server"):
+            load.kill()
+            await load.wait()
+            server.close()
+            raise SystemExit(2)
     samples: list = []
     sampler = asyncio.ensure_future(_sample_cpu(samples, server.clock))
     stats = await server.run(duration_s + 0.5)
@@ -227,10 +231,6 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0) -> dict:
 
 
 def run_server_bench(args) -> int:
-    if not -20 <= args.nice <= 19:
-        print(f"kickoff bench server: --nice must be in -20..19, not {args.nice}",
-              file=sys.stderr)
-        return 2
     results = {}
     print(f"core: {args.frames} frames, 10 clients ...", flush=True)
     results["core"] = core = bench_core(args.frames)
