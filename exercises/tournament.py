@@ -30,8 +30,9 @@ def play(seeds: range, duration_s: float, out: Path, opponent: str = "baseline",
     """Play ``2 * len(seeds)`` matches and return one row per match.
 
     Each row: seed, our colour, our goals, theirs, our fouls, theirs, our second defenders in
-    our defense area (the fouls that give penalty kicks), our possession (0-1), our role
-    changes per robot per minute (all, and in "In play"; :mod:`solutions.role_flips`), the
+    our defense area (the fouls that give penalty kicks), our possession (0-1), our and the
+    opponent's role changes per robot per minute (all, and in "In play";
+    :mod:`solutions.role_flips`), the
     wall time (s), the real-time factor and the late answers (a client that missed the frame
     budget: then the match depends on the machine's load, not only on the seed).
     """
@@ -57,6 +58,10 @@ def play(seeds: range, duration_s: float, out: Path, opponent: str = "baseline",
                 "role_changes_per_min": round(roles.per_robot_per_minute(ours, minutes), 2),
                 "role_changes_in_play_per_min": round(
                     roles.per_robot_per_minute(ours, minutes, in_play_only=True), 2),
+                "opponent_role_changes_per_min": round(
+                    roles.per_robot_per_minute(theirs, minutes), 2),
+                "opponent_role_changes_in_play_per_min": round(
+                    roles.per_robot_per_minute(theirs, minutes, in_play_only=True), 2),
                 "wall_s": round(time.perf_counter() - started, 1),
                 "realtime_factor": data["realtime_factor"],
                 "late_answers": data["late_answers"],

@@ -1,11 +1,12 @@
 """How often the robots change roles in a match: count the ``(role ...)`` announcements.
 
 Every client says ``(role OwnNum RoleID)`` to its teammates whenever its role or the game
-state changes (:mod:`framework.client.engine`); the server relays each one. This module plays
-a match (``kickoff match``: simulator, server, one client process per robot, lockstep) with a
-server core that also writes those announcements down, and counts, for each team, how often a
-robot's role symbol changed: in all, and when it changed in "In play" (where the role table
-decides; outside it the rank alone does).
+state changes (:mod:`framework.client.engine`); the server relays each one and remembers the
+last one of each client (``Session.role_id``). This module plays a match (``kickoff match``:
+simulator, server, one client process per robot, lockstep), writes down after every frame each
+client's RoleID that changed, and counts, for each team, how often a robot's role symbol
+changed: in all, and when it changed in "In play" (where the role table decides; outside it
+the rank alone does).
 
 Run from the repository: ``python -m solutions.role_flips --seeds 2 --duration 60`` plays each
 seed twice (this team blue, then yellow) against the baseline and prints, per match, the role
@@ -15,16 +16,12 @@ changes per robot per minute of this team and of the other one.
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import framework.grading.match as match_module
 from framework.client.engine import decode_role_id
 from framework.grading.match import MatchConfig, MatchResult, play_match
-from framework.protocol import messages as msg
-from framework.server.core import ServerCore
 
 TEAM = __package__ or "solutions"
 IN_PLAY = 3
@@ -65,50 +62,34 @@ class RoleChanges:
         return sum(counts.values()) / len(counts) / minutes
 
 
-class _CountingCore(ServerCore):
-    """The unchanged server core, writing down the ``(role ...)`` messages it relays."""
+def _recorder(record: RoleChanges):
+    """A frame observer for :func:`~framework.grading.match.play_match` that appends to
+    ``record`` every client's RoleID that changed since the last frame (a client announces at
+    most once a frame, so none is missed)."""
+    last: dict[tuple[str, int], int] = {}
 
-    record: RoleChanges | None = None
-
-    def _on_say(self, session, say, now):
-        inner = say.message
-        if self.record is not None and isinstance(inner, msg.Role) and \
-                inner.sender == session.number:
-            symbol = decode_role_id(inner.role_id) or "?"
-            self.record.says.append((session.team.value, session.number, symbol,
-                                     (inner.role_id >> 12) & 0xF))
-        return super()._on_say(session, say, now)
-
-
-@contextlib.contextmanager
-def _counting(record: RoleChanges):
-    """While inside, matches of :func:`framework.grading.match.play_match` run on a server core
-    that writes the role announcements into ``record`` (the match runner builds its core by
-    the name ``ServerCore`` of its module; we lend it ours for the one match)."""
-    original = match_module.ServerCore
-
-    def make(*args, **kwargs):
-        core = _CountingCore(*args, **kwargs)
-        core.record = record
-        return core
-
-    match_module.ServerCore = make
-    try:
-        yield record
-    finally:
-        match_module.ServerCore = original
+    def observe(sim, core, out) -> None:
+        for session in core.sessions:
+            role_id = session.role_id
+            robot = (session.team.value, session.number)
+            if role_id is not None and last.get(robot) != role_id:
+                last[robot] = role_id
+                record.says.append((*robot, decode_role_id(role_id) or "?",
+                                    (role_id >> 12) & 0xF))
+    return observe
 
 
 def play_counting_roles(config: MatchConfig, out_dir: str | Path | None = None
                         ) -> tuple[MatchResult, RoleChanges]:
     """Play one match (as :func:`~framework.grading.match.play_match`) and count its roles."""
     record = RoleChanges()
-    with _counting(record):
-        result = play_match(config, out_dir)
+    result = play_match(config, out_dir, observer=_recorder(record))
     return result, record
 
 
 def main(argv: list[str] | None = None) -> int:
+    from solutions import tournament  # it imports this module: not at the top
+
     parser = argparse.ArgumentParser(prog=f"python -m {TEAM}.role_flips", description=__doc__)
     parser.add_argument("--seeds", type=int, default=2, help="number of seeds (from --first)")
     parser.add_argument("--first", type=int, default=0, help="first seed")
@@ -121,25 +102,17 @@ def main(argv: list[str] | None = None) -> int:
     print(f"| seed | {TEAM} plays | {TEAM}: changes / robot / min (in play) | "
           f"{args.opponent}: (in play) |")
     print("|---:|:---|---:|---:|")
-    totals = []
-    for seed in range(args.first, args.first + args.seeds):
-        for ours in ("blue", "yellow"):
-            theirs = "yellow" if ours == "blue" else "blue"
-            blue, yellow = (TEAM, args.opponent) if ours == "blue" else (args.opponent, TEAM)
-            result, record = play_counting_roles(
-                MatchConfig(blue, yellow, seed=seed, duration_s=args.duration),
-                Path(args.out) / f"seed{seed}-{ours}")
-            minutes = result.simulated_s / 60.0
-            mine = (record.per_robot_per_minute(ours, minutes),
-                    record.per_robot_per_minute(ours, minutes, in_play_only=True))
-            other = (record.per_robot_per_minute(theirs, minutes),
-                     record.per_robot_per_minute(theirs, minutes, in_play_only=True))
-            totals.append(mine)
-            print(f"| {seed} | {ours} | {mine[0]:.1f} ({mine[1]:.1f}) | {other[0]:.1f} "
-                  f"({other[1]:.1f}) |", flush=True)
-    mean = [sum(t[k] for t in totals) / len(totals) for k in (0, 1)]
+    rows = tournament.play(range(args.first, args.first + args.seeds), args.duration,
+                           Path(args.out), args.opponent, progress=lambda line: None)
+    for r in rows:
+        print(f"| {r['seed']} | {r['we_play']} | {r['role_changes_per_min']:.1f} "
+              f"({r['role_changes_in_play_per_min']:.1f}) | "
+              f"{r['opponent_role_changes_per_min']:.1f} "
+              f"({r['opponent_role_changes_in_play_per_min']:.1f}) |")
+    mean = [sum(r[key] for r in rows) / len(rows)
+            for key in ("role_changes_per_min", "role_changes_in_play_per_min")]
     print(f"\n{TEAM}: {mean[0]:.1f} role changes per robot per minute ({mean[1]:.1f} in play), "
-          f"mean of {len(totals)} matches")
+          f"mean of {len(rows)} matches")
     return 0
 
 

@@ -326,6 +326,8 @@ class ServerCore:
                                f"OwnNum {inner.sender} in ({inner.HEAD} ...) is not your robot; "
                                f"you control {session.team.value} {session.number}, so write "
                                f"{session.number}")
+        if isinstance(inner, msg.Role):
+            session.role_id = inner.role_id
         hear = msg.Hear(_round(self.server_time(now), 3), session.number, inner).encode()
         outputs = [Send(mate.address, hear) for mate in self.sessions
                    if mate.team is session.team and mate is not session]

@@ -38,6 +38,8 @@ class Session:
     drawings: tuple = ()
     """Version 2 debug drawings, metres: ``("line", x1, y1, x2, y2)``, ``("circle", x, y, r)``,
     ``("point", x, y)``, ``("text", x, y, words)``."""
+    role_id: int | None = None
+    """The RoleID (``0xAABCDD``) of the client's last ``(say (role ...))``, None before one."""
 
     @property
     def label(self) -> str:

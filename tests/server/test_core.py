@@ -159,6 +159,17 @@ def test_say_with_someone_elses_number_is_refused(core):
     assert msg.decode_server(outputs[0][1]).code == "bad-sender"
 
 
+def test_the_last_role_a_client_announced_is_kept_and_a_forged_one_is_not(core):
+    core.on_datagram(A, init(version=2, number=1), 0.0)
+    core.on_datagram(B, init(number=2, name="mate"), 0.0)
+    mine = core.sessions.owner(Team.BLUE, 1)
+    assert mine.role_id is None
+    core.on_datagram(A, b"(say (role 1 0x020301))", 0.1)
+    assert mine.role_id == 0x020301
+    core.on_datagram(A, msg.Say(msg.Role(2, 0x010101)).encode(), 0.2)   # not its number
+    assert mine.role_id == 0x020301 and core.sessions.owner(Team.BLUE, 2).role_id is None
+
+
 def test_legacy_referee_commands_reach_every_client_once(core):
     core.on_datagram(A, init(number=1), 0.0)
     core.on_datagram(C, init(number=1, team=Team.YELLOW, name="y"), 0.0)

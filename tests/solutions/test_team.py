@@ -2,8 +2,8 @@
 one client process per robot), and the tournament's bookkeeping.
 
 The match is small (two robots a side, 5 simulated seconds) so the test stays quick; it is
-played twice with the same seed, the second time on the server core that counts the role
-announcements (:mod:`solutions.role_flips`), and lockstep makes the two byte-identical.
+played twice with the same seed, the second time with the frame observer that writes down the
+role announcements (:mod:`solutions.role_flips`), and lockstep makes the two byte-identical.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ def test_a_short_match_runs_without_client_errors_and_repeats_exactly(tmp_path):
     for run in ("a", "b"):
         if run == "a":
             play_match(config, tmp_path / run)
-        else:   # the same match on the server core that counts the role announcements
+        else:   # the same match, with the observer that writes down the role announcements
             _, roles = role_flips.play_counting_roles(config, tmp_path / run)
         results.append(json.loads((tmp_path / run / "result.json").read_text()))
         logs = "".join(p.read_text() for p in (tmp_path / run / "clients").glob("*.log"))
