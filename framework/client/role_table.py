@@ -305,8 +305,12 @@ def relation_of(our_distances: Iterable[float], their_distances: Iterable[float]
     """Which team is near the ball, given each team's robots' distances to it (m)."""
     ours = any(d <= config.near_m for d in our_distances)
     theirs = any(d <= config.near_m for d in their_distances)
-    return {(False, False): Relation.NEITHER, (True, False): Relation.OURS,
-            (False, True): Relation.THEIRS, (True, True): Relation.BOTH}[(ours, theirs)]
+    return _RELATIONS[(ours, theirs)]
+
+
+_RELATIONS = {(False, False): Relation.NEITHER, (True, False): Relation.OURS,
+              (False, True): Relation.THEIRS, (True, True): Relation.BOTH}
+"""(our team near, their team near) -> the relation."""
 
 
 def rank_of(number: int, distances: Mapping[int, float]) -> int:
@@ -412,9 +416,7 @@ def remembered_conditions(number: int, ball: Vec2, our_positions: Mapping[int, V
         rank = rank_of(number, {**field_players, number: distances[number]})
     ours_near = kept_near(distances.values(), config, memory.ours_near)
     theirs_near = kept_near(theirs, config, memory.theirs_near)
-    relation = {(False, False): Relation.NEITHER, (True, False): Relation.OURS,
-                (False, True): Relation.THEIRS, (True, True): Relation.BOTH}[
-        (ours_near, theirs_near)]
+    relation = _RELATIONS[(ours_near, theirs_near)]
     distance = kept_distance_class(distances[number], config, memory.distance)
     area = kept_ball_area(ball.x, field_length_m, config, memory.area)
     return (RoleConditions(rank, relation, distance, area),
@@ -454,11 +456,17 @@ def assign_role(number: int, in_play: bool, ball: Vec2, our_positions: Mapping[i
     """
     conditions = conditions_for(number, ball, our_positions, their_positions, field_length_m,
                                 table.config, goalkeeper)
+    return _symbol(number, in_play, conditions, table, goalkeeper), conditions
+
+
+def _symbol(number: int, in_play: bool, conditions: RoleConditions, table: RoleTable,
+            goalkeeper: int | None) -> str:
+    """GK for the goalkeeper; in "In play" the table's cell; otherwise the role by rank."""
     if number == goalkeeper:
-        return GOALKEEPER, conditions
+        return GOALKEEPER
     if in_play:
-        return table.lookup(conditions), conditions
-    return table.role_by_rank(conditions.rank), conditions
+        return table.lookup(conditions)
+    return table.role_by_rank(conditions.rank)
 
 
 def assign_role_with_memory(number: int, in_play: bool, ball: Vec2,
@@ -470,8 +478,4 @@ def assign_role_with_memory(number: int, in_play: bool, ball: Vec2,
     and the memory to pass in next frame (see :func:`remembered_conditions`)."""
     conditions, memory = remembered_conditions(number, ball, our_positions, their_positions,
                                                field_length_m, table.config, goalkeeper, memory)
-    if number == goalkeeper:
-        return GOALKEEPER, conditions, memory
-    if in_play:
-        return table.lookup(conditions), conditions, memory
-    return table.role_by_rank(conditions.rank), conditions, memory
+    return _symbol(number, in_play, conditions, table, goalkeeper), conditions, memory
