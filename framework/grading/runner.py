@@ -174,17 +174,9 @@ class StudentSession:
         notes = prepare_work(self.submission, work, self.files)
         if self.starts == 1:
             self.notes.extend(notes)
-        if self.kind == "plain":
-            path = os.pathsep.join([str(work), str(REPO)])
-            inside_python = sys.executable
-        else:
-            path = f"{sandbox.INSIDE_ROOT}:{sandbox.INSIDE_WORK}"
-            inside_python = sys.executable
-        env = {"PYTHONPATH": path, "HOME": "/tmp", "PYTHONDONTWRITEBYTECODE": "1",
-               "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0", "PATH": "/usr/bin:/bin",
-               "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "LANG": "C.UTF-8"}
-        self._process = sandbox.start([inside_python, "-m", "framework.grading.child"], work,
-                                      self.kind, self.slot, self.limits, env)
+        self._process = sandbox.start([sys.executable, "-m", "framework.grading.child"], work,
+                                      self.kind, self.slot, self.limits,
+                                      sandbox.student_environment(work, self.kind))
         self._buffer = b""
         message = self._read(READY_TIMEOUT_S, starting=True)
         if message != {"ready": True}:

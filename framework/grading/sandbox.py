@@ -72,7 +72,8 @@ def bwrap_path() -> str | None:
     return shutil.which("bwrap")
 
 
-def _apply_limits(limits: Limits) -> None:
+def apply_limits(limits: Limits) -> None:
+    """Set the resource limits on this process (a ``preexec_fn`` for the sandbox's child)."""
     resource.setrlimit(resource.RLIMIT_CPU, (limits.cpu_s, limits.cpu_s + 1))
     resource.setrlimit(resource.RLIMIT_DATA, (limits.memory_bytes, limits.memory_bytes))
     resource.setrlimit(resource.RLIMIT_FSIZE, (limits.file_bytes, limits.file_bytes))
@@ -82,6 +83,22 @@ def _apply_limits(limits: Limits) -> None:
         # As root the limit is set by setpriv's process after the uid change (see command()):
         # a root process is not held to RLIMIT_NPROC, and the bubblewrap helper must still fork.
         resource.setrlimit(resource.RLIMIT_NPROC, (limits.processes, limits.processes))
+
+
+def submission_folder(work: Path, kind: str) -> str:
+    """The submission's folder ``work`` as the sandboxed program sees it (``plain``: as is)."""
+    return str(work) if kind == "plain" else INSIDE_WORK
+
+
+def student_environment(work: Path, kind: str, **extra: str) -> dict[str, str]:
+    """The whole environment of a student's program in the sandbox (nothing of the grader's):
+    the submission and the framework on ``PYTHONPATH``, a headless matplotlib, one thread per
+    numerical library, a fixed hash seed; ``extra`` adds or replaces variables."""
+    path = (os.pathsep.join([str(work), str(REPO)]) if kind == "plain"
+            else f"{INSIDE_ROOT}:{INSIDE_WORK}")
+    return {"PYTHONPATH": path, "HOME": "/tmp", "PYTHONDONTWRITEBYTECODE": "1",
+            "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0", "PATH": "/usr/bin:/bin",
+            "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "LANG": "C.UTF-8", **extra}
 
 
 def _bind_with_parents(args: list[str], source: Path | str, inside: str, made: set[str]) -> None:
@@ -216,7 +233,7 @@ def start(argv: list[str], work: Path, kind: str = "bwrap", slot: int = 0,
             process = subprocess.Popen(
                 full, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=stderr,
                 cwd=str(work), env=environment, start_new_session=True,
-                preexec_fn=lambda: _apply_limits(limits), close_fds=True)
+                preexec_fn=lambda: apply_limits(limits), close_fds=True)
         except OSError as error:
             raise InfrastructureError(f"could not start the sandbox ({full[0]}): {error}") from None
     return SandboxedProcess(process, stderr_path)

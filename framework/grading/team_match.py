@@ -96,21 +96,17 @@ def team_imports(team: SandboxedTeam, timeout_s: float = 60.0) -> str | None:
     Raises:
         InfrastructureError: the sandbox itself could not be started.
     """
-    if team.kind == "plain":
-        path, folder = os.pathsep.join([str(team.work), str(sandbox.REPO)]), team.work
-    else:
-        path, folder = f"{sandbox.INSIDE_ROOT}:{sandbox.INSIDE_WORK}", sandbox.INSIDE_WORK
+    folder = sandbox.submission_folder(team.work, team.kind)
     code = ("import sys\nfrom framework.client.team import resolve_team, TeamError\n"
             "try:\n    resolve_team(sys.argv[1])\nexcept TeamError as error:\n"
             "    print(error, file=sys.stderr)\n    sys.exit(3)\n")
     argv = [sys.executable, "-c", code, f"{folder}/exercises"]
-    env = {"PYTHONPATH": path, "HOME": "/tmp", "PYTHONDONTWRITEBYTECODE": "1",
-           "PATH": "/usr/bin:/bin", "MPLBACKEND": "Agg", "LANG": "C.UTF-8"}
+    env = sandbox.student_environment(team.work, team.kind)
     full = sandbox.command(argv, team.work, team.kind, team.slot, team.limits)
     try:
         result = subprocess.run(full, cwd=str(team.work), env=env, capture_output=True,
                                 timeout=timeout_s, start_new_session=True,
-                                preexec_fn=lambda: sandbox._apply_limits(team.limits))
+                                preexec_fn=lambda: sandbox.apply_limits(team.limits))
     except subprocess.TimeoutExpired:
         return f"loading your team took longer than {timeout_s:g} s"
     except OSError as error:
@@ -150,26 +146,18 @@ def _launch(args: argparse.Namespace) -> int:
     limits = sandbox.Limits(cpu_s=args.cpu, memory_bytes=args.memory)
     work = Path(args.work)
     python = sys.executable
-    if args.kind == "plain":
-        path = os.pathsep.join([str(work), str(sandbox.REPO)])
-        team = str(work / "exercises")
-    else:
-        path = f"{sandbox.INSIDE_ROOT}:{sandbox.INSIDE_WORK}"
-        team = f"{sandbox.INSIDE_WORK}/exercises"
+    team = f"{sandbox.submission_folder(work, args.kind)}/exercises"
     argv = [python, "-m", "framework.grading.team_match", "relay", "--fd", str(inside.fileno()),
             "--port", str(0 if args.kind == "plain" else INSIDE_PORT),
             "--", python, "-m", "framework.cli", "client", "--team", team, "--color", args.color,
             "--number", str(args.number), "--server", RELAY_ADDRESS,
             "--seed", str(args.seed), "--timeout", str(CLIENT_TIMEOUT_S),
             "--log-level", "WARNING"]
-    env = {"PYTHONPATH": path, "HOME": "/tmp", "PYTHONDONTWRITEBYTECODE": "1",
-           "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0", "PATH": "/usr/bin:/bin",
-           "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "LANG": "C.UTF-8",
-           "PYTHONUNBUFFERED": "1"}
+    env = sandbox.student_environment(work, args.kind, PYTHONUNBUFFERED="1")
     full = sandbox.command(argv, work, args.kind, args.slot, limits)
     process = subprocess.Popen(full, cwd=str(work), env=env, start_new_session=True,
                                pass_fds=(inside.fileno(),), stdin=subprocess.DEVNULL,
-                               preexec_fn=lambda: sandbox._apply_limits(limits))
+                               preexec_fn=lambda: sandbox.apply_limits(limits))
     inside.close()
 
     def stop(*_):
