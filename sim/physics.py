@@ -536,24 +536,23 @@ class PhysicsWorld:
 
     def set_dribbler(self, robot: int, level: int) -> None:
         """Set the dribbler's level, 0 (off) to 3 (strongest). See :class:`DribblerConfig`."""
-        robot = self._check_robot(robot)
-        limits = self.config.dribbler.max_force_n
-        if not 0 <= level < len(limits):
-            raise ValueError(f"dribbler level must be in 0..{len(limits) - 1}, got {level}")
-        self._dribbler_level[robot] = int(level)
+        self._dribbler_level[self._check_robot(robot)] = self._check_dribbler_level(level)
 
     def set_actuators(self, robot: int, kick_speed_mps: float, dribbler_level: int) -> None:
         """:meth:`arm_kick` (or disarm if the speed is 0 or less) and :meth:`set_dribbler` at once."""
-        if not 0 <= robot < self.n_robots:
-            raise ValueError(f"robot index must be in 0..{self.n_robots - 1}, got {robot}")
-        levels = len(self.config.dribbler.max_force_n)
-        if not 0 <= dribbler_level < levels:
-            raise ValueError(f"dribbler level must be in 0..{levels - 1}, got {dribbler_level}")
+        robot = self._check_robot(robot)
+        level = self._check_dribbler_level(dribbler_level)
         if kick_speed_mps > 0.0:
             self._armed[robot] = float(kick_speed_mps)
         elif self._armed:
             self._armed.pop(robot, None)
-        self._dribbler_level[robot] = int(dribbler_level)
+        self._dribbler_level[robot] = level
+
+    def _check_dribbler_level(self, level: int) -> int:
+        levels = len(self.config.dribbler.max_force_n)
+        if not 0 <= level < levels:
+            raise ValueError(f"dribbler level must be in 0..{levels - 1}, got {level}")
+        return int(level)
 
     def _fire(self, robot: int, speed_mps: float) -> None:
         speed = min(max(float(speed_mps), 0.0), self.config.kicker.max_speed_mps)
