@@ -207,7 +207,6 @@ class Simulator:
         self._kick_top_mps = self.params.kicker.top_speed_mps
         self._kick_levels = self.params.kicker.power_levels
         self._takes_packets = hasattr(self.controller, "receive_packet")
-        self._fused = getattr(self.controller, "step_forces", None)
         self._drive = None
         if hasattr(self.controller, "bind_bodies"):
             # The C firmware's fused robot loop: sensors, control law, motors and Eq. 3 for
@@ -217,7 +216,6 @@ class Simulator:
                 records, forces, self.physics.config.robot.wheel_matrix,
                 self.physics.config.robot.wheel_radius_m, self._reduction,
                 self.physics.traction_limit_n)
-        self._forces = np.zeros((self.n_robots, 4))
         self._advanced = 0  # frames whose physics ran (== self.frame unless advance() was used)
         self.stats = SimStats()
         self.frame = 0
@@ -308,24 +306,17 @@ class Simulator:
         physics = self.physics
         controller = self.controller
         touches = self._touches
-        fused = self._fused
         drive = self._drive
         steps = 0
         # Step while the next step would not overshoot the frame's end by more than half a step:
         # 8 or 9 steps of 2 ms per 16.7 ms frame, on average exactly 60 frames a second.
         while physics.time_s + 0.5 * self._dt < end:
             if drive is not None:
-                physics.step_driven(drive)  # the whole robot loop in C (same equations)
+                physics.step_driven(drive)  # the C firmware: the whole robot loop in one call
             else:
-                t = physics.time_s
                 motor_omega = physics.wheel_speeds() * self._reduction
-                if fused is not None:
-                    # The C firmware and the C motor model in one call (same equations).
-                    forces = fused(motor_omega, physics.gyro(), t, out=self._forces)
-                else:
-                    duty = controller.step(motor_omega, physics.gyro(), t)
-                    forces = self.motor.wheel_force(duty, motor_omega)
-                physics.step(forces)
+                duty = controller.step(motor_omega, physics.gyro(), physics.time_s)
+                physics.step(self.motor.wheel_force(duty, motor_omega))
             for touch in physics.touches:
                 touches.append((TEAMS[touch.team_index], touch.robot_id))
                 if touch.kind == "kick":

@@ -16,7 +16,11 @@ from framework.radio.packet import encode_packet
 from framework.server.core import ServerConfig, ServerCore
 from framework.server.lockstep import LockstepServer
 from framework.world.state import RobotCommand, Team
+from firmware.binding import FirmwareFleet
+from framework.world.robot import robot_by_name
 from sim.lockstep import LockstepMatch
+from sim.physics import PhysicsWorld
+from sim.physics_config import PhysicsConfig
 from sim.radio import RadioConfig
 from sim.referee import EventKind
 from sim.simulator import SimConfig, Simulator
@@ -281,24 +285,40 @@ def test_the_c_firmware_and_the_numpy_model_drive_the_robots_alike():
 
 
 def test_the_fused_c_robot_loop_steps_exactly_like_the_step_by_step_path():
-    """The firmware's one-call robot loop (the default) and the same firmware called through
-    wheel_speeds / step_forces / PhysicsWorld.step agree to rounding over two seconds of
-    driving, turning, kicking and dribbling."""
-    worlds = []
+    """The firmware's one-call robot loop (what the simulator runs) and the same firmware called
+    through wheel_speeds / step_forces / PhysicsWorld.step agree to rounding over two seconds
+    of ten robots driving and turning with their dribblers on, robot 0 kicking the ball that
+    lies 0.31 m ahead of it."""
+    params = robot_by_name()
+    reduction = params.wheels.reduction_ratio
+    speed, direction = np.linspace(0.4, 1.6, 10), np.linspace(0.0, 2.0, 10)
+    omega = np.linspace(0.0, -0.6, 10)  # robot 0 drives straight ahead (+x) at 0.4 m/s
+    states, kicks = [], []
     for fused in (True, False):
-        sim = Simulator(SimConfig(referee=None), seed=5)
-        if not fused:
-            sim._drive = None
-        sim.place_ball(-1.2, 0.0)
-        commands = {i: RobotCommand(0.4 + 0.3 * i, 0.5 * i, 1.0 - 0.4 * i,
-                                    kick_mode=1, kick_power=8, dribble_mode=i % 4)
-                    for i in range(5)}
-        for frame in range(120):
-            sim.step(packets_for(Team.BLUE, commands, frame)
-                     + packets_for(Team.YELLOW, commands, frame))
-        worlds.append(sim.world())
-        assert sim.stats.physics_steps == 1000
-    for a, b in zip(worlds[0].robots, worlds[1].robots):
-        assert math.hypot(a.x_m - b.x_m, a.y_m - b.y_m) < 1e-9, (a, b)
-    assert math.hypot(worlds[0].ball.x_m - worlds[1].ball.x_m,
-                      worlds[0].ball.y_m - worlds[1].ball.y_m) < 1e-9
+        world = PhysicsWorld("ssl2010", 5, config=PhysicsConfig.from_robot_parameters(params))
+        fleet = FirmwareFleet(params, world.n_robots)
+        world.place_ball(-1.2, -0.6)  # robot 0 starts at (-1.5125, -0.6), facing +x
+        for robot in range(world.n_robots):
+            world.set_actuators(robot, 5.0, robot % 4)
+        if fused:
+            records, forces = world.driven_arrays()
+            drive = fleet.bind_bodies(records, forces, world.config.robot.wheel_matrix,
+                                      world.config.robot.wheel_radius_m, reduction,
+                                      world.traction_limit_n)
+        kicked = 0
+        for step in range(1000):
+            if step % 8 == 0:  # a radio command every 16 ms, as from the simulator's frames
+                fleet.set_commands(speed, direction, omega, world.time_s)
+            if fused:
+                world.step_driven(drive)
+            else:
+                world.step(fleet.step_forces(world.wheel_speeds() * reduction, world.gyro(),
+                                             world.time_s))
+            kicked += sum(touch.kind == "kick" for touch in world.touches)
+        states.append(world.state())
+        kicks.append(kicked)
+    assert kicks == [1, 1]
+    np.testing.assert_allclose(states[0].robot_pose, states[1].robot_pose, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(states[0].ball_position, states[1].ball_position, rtol=0,
+                               atol=1e-9)
+    assert np.ptp(states[0].robot_pose[:, 0]) > 1.0  # they really drove
