@@ -206,7 +206,7 @@ class Simulator:
         self._reduction = self.params.wheels.reduction_ratio
         self._kick_top_mps = self.params.kicker.top_speed_mps
         self._kick_levels = self.params.kicker.power_levels
-        self._takes_packets = hasattr(self.controller, "receive_packet")
+        self._takes_packets = hasattr(self.controller, "receive_packets")
         self._drive = None
         if hasattr(self.controller, "bind_bodies"):
             # The C firmware's fused robot loop: sensors, control law, motors and Eq. 3 for
