@@ -2,7 +2,10 @@
 
 1. Core: the server core alone (no sockets) with 10 connected clients. Per frame: two camera
    packets in, merge and Kalman filter, ``see`` to 10 clients, 10 ``com`` in, radio packets out.
-   Reports the median and 99th percentile per frame, and the two halves separately.
+   Reports the median and 99th percentile per frame, and the two halves separately. Twice: with
+   a regular camera clock (the simulator's, on which the tracker's converged filters take their
+   steady-state path, see ``framework/tracking/kalman.py``) and with capture times jittered by
+   up to ``JITTER_S`` (a real camera's, on which every frame takes filterpy's full path).
 2. Fuzz: N malformed and mutated datagrams through the core's receive paths; reports the rate
    and that nothing raised.
 3. Real time: the real-time server in this process, and a separate load process sending 60 Hz
@@ -53,10 +56,17 @@ def _connected_core() -> tuple[ServerCore, list[tuple]]:
     return core, addresses
 
 
-def bench_core(frames: int) -> dict:
+JITTER_S = 2e-4
+"""Largest capture-time jitter (s) of the jittered-clock core measurement."""
+
+
+def bench_core(frames: int, jitter_s: float = 0.0) -> dict:
+    """The core's cost per frame; ``jitter_s`` jitters the capture times (uniform, +-)."""
     core, addresses = _connected_core()
     scene = SyntheticScene(seed=2)
-    packets = [scene.packets(k / 60) for k in range(frames)]
+    rng = random.Random(3)
+    packets = [scene.packets(k / 60 + (rng.uniform(-jitter_s, jitter_s) if jitter_s else 0.0))
+               for k in range(frames)]
     coms = [msg.Com(1000.0 + k % 7, 45.0, 30.0, 0, 0, 0).encode() for k in range(frames)]
     see_part, com_part, whole = [], [], []
     clock = time.perf_counter
@@ -81,7 +91,9 @@ def bench_core(frames: int) -> dict:
         whole.append(t2 - t0)
     gc.unfreeze()
     warm = frames // 10  # the filters start up in the first frames
-    return {"frames": frames - warm, "clients": len(addresses),
+    return {"frames": frames - warm, "clients": len(addresses), "jitter_s": jitter_s,
+            "steady_updates": core.tracker.counters.steady_updates,
+            "measurements_used": core.tracker.counters.measurements_used,
             "frame": _summary_us(whole[warm:]),
             "vision_to_see": _summary_us(see_part[warm:]),
             "com_to_radio": _summary_us(com_part[warm:])}
@@ -232,13 +244,18 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0) -> dict:
 
 def run_server_bench(args) -> int:
     results = {}
-    print(f"core: {args.frames} frames, 10 clients ...", flush=True)
-    results["core"] = core = bench_core(args.frames)
-    print(f"  per frame   median {core['frame']['median_us']:8.1f} us   p99 "
-          f"{core['frame']['p99_us']:8.1f} us   max {core['frame']['max_us']:8.1f} us")
-    for part in ("vision_to_see", "com_to_radio"):
-        print(f"  {part:13} median {core[part]['median_us']:6.1f} us   p99 "
-              f"{core[part]['p99_us']:8.1f} us")
+    for key, jitter, clock in (("core", 0.0, "regular camera clock (the simulator's)"),
+                               ("core_jittered", JITTER_S,
+                                f"camera clock jittered by up to {JITTER_S * 1e3:g} ms")):
+        print(f"core: {args.frames} frames, 10 clients, {clock} ...", flush=True)
+        results[key] = core = bench_core(args.frames, jitter)
+        print(f"  per frame   median {core['frame']['median_us']:8.1f} us   p99 "
+              f"{core['frame']['p99_us']:8.1f} us   max {core['frame']['max_us']:8.1f} us")
+        for part in ("vision_to_see", "com_to_radio"):
+            print(f"  {part:13} median {core[part]['median_us']:6.1f} us   p99 "
+                  f"{core[part]['p99_us']:8.1f} us")
+        print(f"  tracker: {core['steady_updates']} of {core['measurements_used']} measurements "
+              f"on the steady-state path")
     if args.fuzz:
         print(f"fuzz: {args.fuzz} malformed datagrams ...", flush=True)
         results["fuzz"] = fuzz = bench_fuzz(args.fuzz)

@@ -37,6 +37,22 @@ tracker does everything around them without numpy allocation: all filters of one
 frame time, so they all use the same ``dt``); ``H`` and ``R`` are built once; gating reads the
 three needed entries of ``P`` as Python floats; :meth:`WorldTracker.estimate` extrapolates the
 mean in Python floats and never touches the covariance.
+
+Steady state: the covariance recursion of a Kalman filter does not depend on the measured values,
+only on ``dt``, on which measurements were applied and on the starting ``P``. A track measured
+every frame at a constant frame period therefore converges to a fixed ``P`` and gain ``K`` (the
+solution of the discrete Riccati equation; ``tests/tracking/reference.py`` solves it with scipy).
+Once filterpy's posterior ``P`` of a track agrees with the previous frame's to
+``STEADY_RELATIVE_TOLERANCE`` at the same ``dt``, the track is *steady*: while every frame brings
+the same ``dt`` (to ``STEADY_DT_TOLERANCE_S``) and an accepted measurement of the same kind, its
+mean is advanced with the gain filterpy computed, ``x = F x + K (z - H F x)`` in Python floats,
+and ``P`` stays the fixed point filterpy reached (the "steady-state Kalman filter", Simon,
+*Optimal State Estimation*, 2006, section 7.3). This is the same filter to about 1e-12 relative;
+the test compares the two paths over thousands of frames. Anything else (a missed detection, a
+gated measurement, a heading that comes or goes, a different ``dt``, a second frame at the same
+time) first lets filterpy predict as usual and the track is no longer steady until its ``P``
+converges again. A real SSL-Vision clock jitters by more than ``STEADY_DT_TOLERANCE_S``, so
+there every frame takes filterpy's full path; the simulator's clock is regular.
 """
 
 from __future__ import annotations
@@ -56,6 +72,16 @@ from framework.world.units import wrap_angle
 # Robots are keyed by (team index, id): tuples of ints hash in C, while Enum members hash in
 # Python, which showed up in profiles. The index order is also the reporting order.
 _TEAMS = (Team.BLUE, Team.YELLOW)
+
+STEADY_RELATIVE_TOLERANCE = 1e-12
+"""A track is steady when every entry of its posterior P moved by at most this fraction."""
+STEADY_DT_TOLERANCE_S = 1e-9
+"""Frame periods that differ by at most this (s) count as equal: float rounding of k/60."""
+
+# Measurement kinds (a steady gain is only valid for the kind it converged with).
+_BALL = 0
+_ROBOT_POSITION = 2
+_ROBOT_POSE = 3
 
 
 @dataclass(frozen=True)
@@ -204,6 +230,8 @@ class TrackerCounters:
         candidates_dropped: unconfirmed objects dropped (false detections, as far as we know).
         late_frames: frames older than the tracker's time, applied without prediction.
         clock_resets: vision clock restarts (every track dropped).
+        steady_updates: measurements applied with a converged track's fixed gain (part of
+            ``measurements_used``; see the module doc).
     """
 
     updates: int = 0
@@ -215,6 +243,7 @@ class TrackerCounters:
     candidates_dropped: int = 0
     late_frames: int = 0
     clock_resets: int = 0
+    steady_updates: int = 0
 
 
 def constant_velocity_model(
@@ -284,10 +313,28 @@ def _small_inverse(matrix: np.ndarray) -> np.ndarray:
     return np.linalg.inv(matrix)
 
 
+class _Steady:
+    """A converged track's fixed gain and gate, read as Python floats (see the module doc)."""
+
+    __slots__ = ("dt_s", "kind", "gain", "s00", "s01", "s11")
+
+    def __init__(self, kf: KalmanFilter, dt_s: float, kind: int, r: float) -> None:
+        self.dt_s = dt_s
+        self.kind = kind
+        self.gain = tuple(tuple(row) for row in kf.K.tolist())
+        prior = kf.P_prior
+        n = prior.shape[0]
+        # The gate's innovation covariance, as _update_ball/_update_robots compute it.
+        self.s00 = prior.item(0) + r
+        self.s01 = prior.item(1)
+        self.s11 = prior.item(n + 1) + r
+
+
 class _Track:
     """One object's filter and bookkeeping (internal, mutable)."""
 
-    __slots__ = ("kf", "t_meas_s", "hits", "confirmed", "rejected")
+    __slots__ = ("kf", "t_meas_s", "hits", "confirmed", "rejected", "steady", "pending",
+                 "last_post", "last_dt_s", "last_kind", "last_index")
 
     def __init__(self, kf: KalmanFilter, t_s: float, history: int) -> None:
         self.kf = kf
@@ -296,6 +343,17 @@ class _Track:
         self.confirmed = False
         # Rejected frames since the last accepted measurement: (time, candidate tuples).
         self.rejected: deque = deque(maxlen=history)
+        self.reset_steady()
+
+    def reset_steady(self) -> None:
+        """Forget convergence (a new filter, or P about to change)."""
+        self.steady: _Steady | None = None
+        # True while this frame's prediction is deferred to the steady-state update.
+        self.pending = False
+        self.last_post: np.ndarray | None = None
+        self.last_dt_s: float | None = None
+        self.last_kind = -1
+        self.last_index = -1
 
 
 class WorldTracker:
@@ -339,6 +397,11 @@ class WorldTracker:
         self._n_dropped = 0
         self._n_late = 0
         self._n_clock = 0
+        self._n_steady = 0
+        # The current update()'s prediction step (None: no prediction in this frame) and the
+        # steady tracks whose prediction is deferred to their measurement (see the module doc).
+        self._frame_dt_s: float | None = None
+        self._pending: list[_Track] = []
 
     def _reset_state(self) -> None:
         self._time_s: float | None = None
@@ -366,6 +429,7 @@ class WorldTracker:
             candidates_dropped=self._n_dropped,
             late_frames=self._n_late,
             clock_resets=self._n_clock,
+            steady_updates=self._n_steady,
         )
 
     @property
@@ -386,6 +450,7 @@ class WorldTracker:
                 positions in metres, orientations in radians, times in seconds.
         """
         self._n_updates += 1
+        self._frame_dt_s = None
         cfg = self.config
         t_s = frame.t_capture_s
         if self._time_s is None:
@@ -409,6 +474,11 @@ class WorldTracker:
             self._update_ball(frame.balls, t_s)
         if frame.robots:
             self._update_robots(frame.robots, t_s)
+        if self._pending:
+            for track in self._pending:
+                if track.pending:  # steady, but nothing accepted this frame: predict after all
+                    self._leave_steady(track)
+            self._pending.clear()
 
     def estimate(self, time_s: float) -> WorldState:
         """The world predicted to ``time_s`` from the current filters (which are not changed).
@@ -490,10 +560,40 @@ class WorldTracker:
     def _predict_all(self, dt_s: float) -> None:
         _fill_model(self._ball_f, self._ball_q, dt_s, self._ball_psds)
         _fill_model(self._robot_f, self._robot_q, dt_s, self._robot_psds)
+        self._frame_dt_s = dt_s
+        pending = self._pending
+        tracks = self._robots.values()
         if self._ball is not None:
-            self._ball.kf.predict()
-        for track in self._robots.values():
-            track.kf.predict()
+            tracks = (self._ball, *tracks)
+        for track in tracks:
+            steady = track.steady
+            if steady is not None and abs(dt_s - steady.dt_s) <= STEADY_DT_TOLERANCE_S:
+                track.pending = True  # predicted together with its measurement
+                pending.append(track)
+            else:
+                track.steady = None
+                track.kf.predict()
+
+    def _leave_steady(self, track: _Track) -> None:
+        """Do the deferred prediction with filterpy (F and Q are this frame's); not steady now."""
+        track.pending = False
+        track.steady = None
+        track.kf.predict()
+
+    def _learn(self, track: _Track, kind: int, r: float) -> None:
+        """After filterpy's update: is the track's P at its fixed point? (module doc)"""
+        dt_s = self._frame_dt_s
+        post = track.kf.P
+        last = track.last_post
+        if (dt_s is not None and last is not None and track.last_kind == kind
+                and track.last_index == self._n_updates - 1
+                and abs(dt_s - track.last_dt_s) <= STEADY_DT_TOLERANCE_S
+                and (np.abs(post - last) <= STEADY_RELATIVE_TOLERANCE * np.abs(post)).all()):
+            track.steady = _Steady(track.kf, dt_s, kind, r)
+        track.last_post = post if dt_s is not None else None
+        track.last_dt_s = dt_s
+        track.last_kind = kind
+        track.last_index = self._n_updates
 
     # ------------------------------------------------------------------ ball
 
@@ -523,9 +623,15 @@ class WorldTracker:
             self._start_ball(candidates, t_s)
             return
         kf = track.kf
+        r = self._ball_var
+        if track.pending:
+            if self._steady_ball(track, candidates, t_s):
+                return
+            self._leave_steady(track)
+        elif track.steady is not None:
+            track.steady = None  # a second frame at the same time: P is about to change
         px, py = kf.x.item(0), kf.x.item(1)
         p = kf.P
-        r = self._ball_var
         s00 = p.item(0) + r
         s01 = p.item(1)
         s11 = p.item(5) + r
@@ -542,9 +648,11 @@ class WorldTracker:
         if best_d2 <= cfg.ball_gate_chi2 or best_e2 <= cfg.ball_gate_min_m**2:
             # Passing H makes filterpy skip its reshape of z, which is already a column.
             kf.update(np.array([[best.x_m], [best.y_m]]), H=self._ball_h)
+            self._learn(track, _BALL, r)
             self._accepted(track, t_s, cfg.ball_confirm_detections)
             return
         self._n_gated += 1
+        track.last_post = None
         if not track.confirmed:
             # A candidate that jumped: start counting again from the most confident blob.
             self._n_dropped += 1
@@ -558,6 +666,35 @@ class WorldTracker:
                 track.kf = self._new_ball_filter(x, y, vx, vy, self._ball_var * pos_scale,
                                                  self._ball_var * vel_scale)
                 self._reinitialised(track, t_s)
+
+    def _steady_ball(self, track: _Track, candidates: tuple[BallDetection, ...],
+                     t_s: float) -> bool:
+        """The steady-state update of a ball track; False if it does not apply this frame."""
+        cfg = self.config
+        steady = track.steady
+        x, y, vx, vy = track.kf.x[:, 0].tolist()
+        dt = steady.dt_s
+        px = x + vx * dt
+        py = y + vy * dt
+        s00, s01, s11 = steady.s00, steady.s01, steady.s11
+        det = s00 * s11 - s01 * s01
+        best_d2 = best_e2 = math.inf
+        ex = ey = 0.0
+        for candidate in candidates:
+            cx = candidate.x_m - px
+            cy = candidate.y_m - py
+            d2 = (s11 * cx * cx - 2.0 * s01 * cx * cy + s00 * cy * cy) / det
+            if d2 < best_d2:
+                best_d2, best_e2, ex, ey = d2, cx * cx + cy * cy, cx, cy
+        if best_d2 > cfg.ball_gate_chi2 and best_e2 > cfg.ball_gate_min_m**2:
+            return False
+        (k00, k01), (k10, k11), (k20, k21), (k30, k31) = steady.gain
+        track.kf.x[:, 0] = (px + k00 * ex + k01 * ey, py + k10 * ex + k11 * ey,
+                            vx + k20 * ex + k21 * ey, vy + k30 * ex + k31 * ey)
+        track.pending = False
+        self._n_steady += 1
+        self._accepted(track, t_s, cfg.ball_confirm_detections)
+        return True
 
     # ------------------------------------------------------------------ robots
 
@@ -606,6 +743,12 @@ class WorldTracker:
                 self._check_confirm(track, cfg.robot_confirm_detections)
                 continue
             kf = track.kf
+            if track.pending:
+                if self._steady_robot(track, detection, t_s):
+                    continue
+                self._leave_steady(track)
+            elif track.steady is not None:
+                track.steady = None  # a second frame at the same time: P is about to change
             px, py, pth = kf.x.item(0), kf.x.item(1), kf.x.item(2)
             p = kf.P
             s00 = p.item(0) + r
@@ -619,18 +762,21 @@ class WorldTracker:
                 if heading is None:
                     kf.update(np.array([[detection.x_m], [detection.y_m]]),
                               R=self._robot_r_pos, H=self._robot_h_pos)
+                    self._learn(track, _ROBOT_POSITION, r)
                 else:
                     # Unwrap the measured heading next to the prediction, so the innovation is
                     # the short way round: 3.1 -> -3.1 rad is +0.08 rad, not -6.2 rad.
                     heading = pth + wrap_angle(heading - pth)
                     kf.update(np.array([[detection.x_m], [detection.y_m], [heading]]),
                               H=self._robot_h)
+                    self._learn(track, _ROBOT_POSE, r)
                 th = kf.x.item(2)
                 if th > math.pi or th <= -math.pi:
                     kf.x[2, 0] = wrap_angle(th)
                 self._accepted(track, t_s, cfg.robot_confirm_detections)
                 continue
             self._n_gated += 1
+            track.last_post = None
             if not track.confirmed:
                 self._n_dropped += 1
                 robots[key] = track = _Track(self._new_robot_filter(detection), t_s,
@@ -647,6 +793,47 @@ class WorldTracker:
                     track.kf = self._new_robot_filter(fitted, (vx, vy, 0.0), pos_scale,
                                                       vel_scale)
                     self._reinitialised(track, t_s)
+
+    def _steady_robot(self, track: _Track, detection: RobotDetection, t_s: float) -> bool:
+        """The steady-state update of a robot track; False if it does not apply this frame."""
+        cfg = self.config
+        steady = track.steady
+        heading = detection.orientation_rad
+        if steady.kind != (_ROBOT_POSITION if heading is None else _ROBOT_POSE):
+            return False
+        x, y, th, vx, vy, om = track.kf.x[:, 0].tolist()
+        dt = steady.dt_s
+        px = x + vx * dt
+        py = y + vy * dt
+        pth = th + om * dt
+        ex = detection.x_m - px
+        ey = detection.y_m - py
+        s00, s01, s11 = steady.s00, steady.s01, steady.s11
+        d2 = (s11 * ex * ex - 2.0 * s01 * ex * ey + s00 * ey * ey) / (s00 * s11 - s01 * s01)
+        if d2 > cfg.robot_gate_chi2 and ex * ex + ey * ey > cfg.robot_gate_min_m**2:
+            return False
+        gain = steady.gain
+        if heading is None:
+            (k00, k01), (k10, k11), (k20, k21), (k30, k31), (k40, k41), (k50, k51) = gain
+            new = (px + k00 * ex + k01 * ey, py + k10 * ex + k11 * ey,
+                   pth + k20 * ex + k21 * ey, vx + k30 * ex + k31 * ey,
+                   vy + k40 * ex + k41 * ey, om + k50 * ex + k51 * ey)
+        else:
+            eth = wrap_angle(heading - pth)  # the short way round, as in _update_robots
+            ((k00, k01, k02), (k10, k11, k12), (k20, k21, k22), (k30, k31, k32),
+             (k40, k41, k42), (k50, k51, k52)) = gain
+            new = (px + k00 * ex + k01 * ey + k02 * eth, py + k10 * ex + k11 * ey + k12 * eth,
+                   pth + k20 * ex + k21 * ey + k22 * eth, vx + k30 * ex + k31 * ey + k32 * eth,
+                   vy + k40 * ex + k41 * ey + k42 * eth, om + k50 * ex + k51 * ey + k52 * eth)
+        column = track.kf.x
+        column[:, 0] = new
+        th = new[2]
+        if th > math.pi or th <= -math.pi:
+            column[2, 0] = wrap_angle(th)
+        track.pending = False
+        self._n_steady += 1
+        self._accepted(track, t_s, cfg.robot_confirm_detections)
+        return True
 
     # ------------------------------------------------------------------ bookkeeping
 
@@ -666,6 +853,7 @@ class WorldTracker:
             self._sorted_keys = None
 
     def _reinitialised(self, track: _Track, t_s: float) -> None:
+        track.reset_steady()  # a new filter
         self._n_reinit += 1
         self._n_used += 1
         track.t_meas_s = t_s
