@@ -41,7 +41,9 @@ from sim.physics_config import GRAVITY_MPS2, PhysicsConfig
 N_TEAMS = 2
 
 WALL_COLLISION_TYPE = 1
-ROBOT_COLLISION_TYPE = 2
+ROBOT_COLLISION_TYPE = 16
+"""Robot k's hull has collision type ``ROBOT_COLLISION_TYPE + k``: each pair's handler then
+receives the robots' indices as its data, and no callback has to look its shapes up."""
 BALL_COLLISION_TYPE = 3
 
 # A ball approaching the front slower than this is left to Chipmunk's resting contact: below it
@@ -168,6 +170,8 @@ class PhysicsWorld:
         self._robot_moment = robot.moment
         self._front_d = robot.front_distance_m
         self._front_half_width = robot.front_half_width_m
+        self._hull_radius = robot.radius_m
+        self._cos_front_half_angle = robot.front_distance_m / robot.radius_m
         self._dribbler_half_length = robot.dribbler_length_m / 2.0
         self._ball_radius = self.field.ball_radius_m
         self._ball_mass = self.field.ball_mass_kg
@@ -178,7 +182,6 @@ class PhysicsWorld:
 
         self._space = self._new_space()
         self._robot_bodies: list[pymunk.Body] = []
-        self._robot_of_shape: dict[pymunk.Shape, int] = {}
         self._build_walls()
         self._build_robots()
         self._build_ball()
@@ -272,10 +275,9 @@ class PhysicsWorld:
             body = pymunk.Body(robot.mass_kg, robot.moment)
             shape = pymunk.Poly(body, vertices)
             shape.elasticity, shape.friction = elasticity, friction
-            shape.collision_type = ROBOT_COLLISION_TYPE
+            shape.collision_type = ROBOT_COLLISION_TYPE + index
             self._space.add(body, shape)
             self._robot_bodies.append(body)
-            self._robot_of_shape[shape] = index
 
     def _build_ball(self) -> None:
         # Infinite moment: the only spin that matters for a ball on the floor is about the
@@ -289,8 +291,16 @@ class PhysicsWorld:
         self._ball_body = body
 
     def _install_callbacks(self) -> None:
-        self._space.on_collision(BALL_COLLISION_TYPE, ROBOT_COLLISION_TYPE,
-                                 begin=self._begin_callback, pre_solve=self._pre_solve_callback)
+        space = self._space
+        for index in range(self.n_robots):
+            robot = ROBOT_COLLISION_TYPE + index
+            space.on_collision(BALL_COLLISION_TYPE, robot, begin=self._begin_callback,
+                               pre_solve=self._pre_solve_callback, data=index)
+            space.on_collision(WALL_COLLISION_TYPE, robot, pre_solve=self._round_hull_callback,
+                               data=(None, index))
+            for other in range(index):
+                space.on_collision(ROBOT_COLLISION_TYPE + other, robot,
+                                   pre_solve=self._round_hull_callback, data=(other, index))
 
     def _check_records_in_place(self) -> None:
         """Fail loudly if pymunk's batch reader does not write into ``_records`` in place."""
@@ -788,25 +798,99 @@ class PhysicsWorld:
         if self._callback_error is None:  # keep the first: later ones are usually consequences
             self._callback_error = error
 
-    def _begin_callback(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
+    def _begin_callback(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: int) -> None:
         try:
-            self._ball_robot_begin(arbiter)
+            self._ball_robot_begin(data)
         except BaseException as error:  # noqa: BLE001 - re-raised by step()
             self._fail(error)
 
     def _pre_solve_callback(self, arbiter: pymunk.Arbiter, space: pymunk.Space,
-                            data: object) -> None:
+                            data: int) -> None:
         try:
-            self._ball_robot_contact(arbiter)
+            self._ball_robot_contact(arbiter, data)
         except BaseException as error:  # noqa: BLE001 - re-raised by step()
             self._fail(error)
 
-    def _ball_robot_begin(self, arbiter: pymunk.Arbiter) -> None:
-        robot = self._robot_of_shape[arbiter.shapes[1]]
+    def _round_hull_callback(self, arbiter: pymunk.Arbiter, space: pymunk.Space,
+                             data: tuple[int | None, int]) -> None:
+        try:
+            self._round_hull_contact(arbiter, *data)
+        except BaseException as error:  # noqa: BLE001 - re-raised by step()
+            self._fail(error)
+
+    def _round_hull_contact(self, arbiter: pymunk.Arbiter, index_a: int | None,
+                            index_b: int) -> None:
+        """Contacts of a robot's round back and sides as those of the true circle (see below).
+
+        The hull is a polygon, so a round part pressed square against a wall or another robot
+        touches with a whole edge: two contact points 15 mm apart, for which Chipmunk's
+        sequential-impulse solver does not converge in its iterations, and the robot spins as
+        if it had been hit off centre (docs/physics.md, section 3). A circle touches at one
+        point on the line through its centre. Which part of a hull touches follows from the
+        contact normal: a convex body touches a plane with its extreme point in the direction
+        of the plane, which is on the flat front if that direction is within the front's half
+        angle of the heading, and on the arc otherwise. When a robot touches with its arc, the
+        contact becomes that one point of the circle of radius R (twice, if Chipmunk made two,
+        so the solver splits one impulse): against a wall or a flat front, the circle's point
+        nearest the plane; against another arc, the points on the line between the centres.
+        Contacts of flat faces only (a front against a wall or a front, two points 90 mm
+        apart, which the solver handles) are left as they are.
+
+        Args:
+            arbiter: the contact; shape a is the wall or robot ``index_a``, shape b robot
+                ``index_b``.
+            index_a: the first robot's index, or None for a wall.
+            index_b: the second robot's index.
+        """
+        nx, ny = arbiter.normal  # from shape a to shape b
+        bodies = self._robot_bodies
+        body_b = bodies[index_b]
+        cos_front = self._cos_front_half_angle
+        angle = body_b.angle
+        arc_b = -(nx * math.cos(angle) + ny * math.sin(angle)) < cos_front  # b touches along -n
+        if index_a is None:
+            body_a = None
+            arc_a = False  # a wall: a plane
+        else:
+            body_a = bodies[index_a]
+            angle = body_a.angle
+            arc_a = nx * math.cos(angle) + ny * math.sin(angle) < cos_front  # a touches along n
+        if not (arc_a or arc_b):
+            return
+        radius = self._hull_radius
+        bx, by = body_b.position
+        point_set = arbiter.contact_point_set
+        contacts = point_set.points
+        if not contacts:
+            return
+        if arc_a and arc_b:
+            ax, ay = body_a.position
+            dx, dy = bx - ax, by - ay
+            length = math.hypot(dx, dy)
+            if length < 1e-9:
+                return
+            nx, ny = dx / length, dy / length
+            pa = (ax + radius * nx, ay + radius * ny)
+            pb = (bx - radius * nx, by - radius * ny)
+        elif arc_b:  # a plane (a wall or a front) against b's circle
+            pb = (bx - radius * nx, by - radius * ny)
+            qx, qy = contacts[0].point_a
+            depth = (qx - pb[0]) * nx + (qy - pb[1]) * ny
+            pa = (pb[0] + depth * nx, pb[1] + depth * ny)
+        else:  # a's circle against b's front
+            ax, ay = body_a.position
+            pa = (ax + radius * nx, ay + radius * ny)
+            qx, qy = contacts[0].point_b
+            depth = (qx - pa[0]) * nx + (qy - pa[1]) * ny
+            pb = (pa[0] + depth * nx, pa[1] + depth * ny)
+        one = pymunk.ContactPoint(pymunk.Vec2d(*pa), pymunk.Vec2d(*pb), 0.0)
+        arbiter.contact_point_set = pymunk.ContactPointSet(pymunk.Vec2d(nx, ny),
+                                                           [one] * len(contacts))
+
+    def _ball_robot_begin(self, robot: int) -> None:
         self._touches.append(self._touch_event(robot, "contact"))
 
-    def _ball_robot_contact(self, arbiter: pymunk.Arbiter) -> None:
-        robot = self._robot_of_shape[arbiter.shapes[1]]
+    def _ball_robot_contact(self, arbiter: pymunk.Arbiter, robot: int) -> None:
         body, ball = self._robot_bodies[robot], self._ball_body
         c, s = math.cos(body.angle), math.sin(body.angle)
         px, py = body.position

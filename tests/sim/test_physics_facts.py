@@ -430,16 +430,52 @@ def test_robot_wall_and_ball_hull_collisions_do_not_create_energy():
     assert lost > 90  # the robots really hit the wall
 
 
-@pytest.mark.xfail(strict=True, reason="Chipmunk's 10 solver iterations do not converge for a "
-                   "face-on contact (two contact points 15 mm apart): a straight hit makes the "
-                   "robot spin (1.2 rad/s from 2 m/s). docs/physics.md, 'Known deviations'.")
-def test_a_robot_hitting_a_wall_square_on_bounces_straight_back():
+@pytest.mark.parametrize("heading", [-math.pi / 2, -math.pi / 2 + 0.01, -math.pi / 2 + 0.3,
+                                     -math.pi / 2 - 0.7])
+def test_a_robot_hitting_a_wall_with_its_round_part_bounces_straight_back(heading):
+    """A circle on a flat wall: the normal passes through the centre, so no spin and no sideways
+    speed at any heading, and the normal speed comes back times e = 0.2 (robot-wall)."""
     world = lone_world(UNDAMPED, "ssl2010")
     outer_y = world.field.half_width_m + world.field.boundary_width_m
-    world.place_robot(0, 0, 0.0, outer_y - 0.2, -math.pi / 2, 0.0, 2.0, 0.0)  # back first
+    world.place_robot(0, 0, 0.0, outer_y - 0.2, heading, 0.0, 2.0, 0.0)  # back or side first
     for _ in range(100):
         world.step(np.zeros((2, 4)))
     vx, vy, omega = world.state().robot_velocity[0]
-    # A round back on a flat wall: the normal passes through the centre, e = 0.2.
-    assert vy == pytest.approx(-0.2 * 2.0, rel=0.01)
-    assert abs(omega) < 0.1 and abs(vx) < 0.01
+    assert vy == pytest.approx(-0.2 * 2.0, rel=1e-6)
+    assert abs(omega) < 1e-6 and abs(vx) < 1e-6
+
+
+def test_a_robot_hitting_a_wall_with_its_round_part_never_spins_at_any_heading():
+    """40 random headings whose contact is on the arc. The polygon hull alone gave a median of
+    1.0 rad/s and up to 2.3 rad/s of spin here; a circle gives none."""
+    rng = np.random.default_rng(1)
+    for heading in rng.uniform(-math.pi / 2 - 2.0, -math.pi / 2 + 2.0, 40):
+        world = lone_world(UNDAMPED, "ssl2010")
+        outer_y = world.field.half_width_m + world.field.boundary_width_m
+        world.place_robot(0, 0, 0.0, outer_y - 0.2, heading, 0.0, 2.0, 0.0)
+        for _ in range(100):
+            world.step(np.zeros((2, 4)))
+        vx, vy, omega = world.state().robot_velocity[0]
+        assert abs(omega) < 1e-6 and abs(vx) < 1e-6, heading
+        assert vy == pytest.approx(-0.4, rel=1e-6), heading
+
+
+@pytest.mark.parametrize("case, headings, speeds, expected", [
+    # Back to back at 2 m/s each: equal masses, e = 0.1, so each leaves at 0.1 * 2 m/s.
+    ("back to back", (math.pi, 0.0), (2.0, -2.0), (-0.2, 0.2)),
+    # A front into the back of a robot at rest: v1 = (1 - e) / 2 v, v2 = (1 + e) / 2 v.
+    ("front into back", (0.0, 0.0), (2.0, 0.0), (0.9, 1.1)),
+    ("side into side", (math.pi / 2, -math.pi / 2), (1.5, -1.5), (-0.15, 0.15)),
+])
+def test_two_robots_meeting_on_their_round_parts_collide_like_discs(case, headings, speeds,
+                                                                     expected):
+    """Head-on along the line of centres: momentum and e = 0.1 give the speeds, and no spin."""
+    world = PhysicsWorld("ssl2010", n_per_team=1, config=UNDAMPED)
+    world.place_ball(-2.5, -1.8)
+    world.place_robot(0, 0, -0.3, 0.0, headings[0], speeds[0], 0.0, 0.0)
+    world.place_robot(1, 0, 0.3, 0.0, headings[1], speeds[1], 0.0, 0.0)
+    for _ in range(150):
+        world.step(np.zeros((2, 4)))
+    velocity = world.state().robot_velocity
+    np.testing.assert_allclose(velocity[:, 0], expected, atol=1e-6, err_msg=case)
+    np.testing.assert_allclose(velocity[:, 1:], 0.0, atol=1e-6, err_msg=case)

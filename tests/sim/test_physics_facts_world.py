@@ -50,7 +50,7 @@ def test_plain_pymunk_swallows_an_exception_in_a_collision_callback(monkeypatch)
 class _FailingContactWorld(PhysicsWorld):
     """A world whose ball-robot contact handler fails, as a bug in it would."""
 
-    def _ball_robot_contact(self, arbiter):
+    def _ball_robot_contact(self, arbiter, robot):
         raise ZeroDivisionError("bug in the contact handler")
 
 
