@@ -40,7 +40,8 @@ from sim.physics_config import GRAVITY_MPS2, PhysicsConfig
 
 N_TEAMS = 2
 
-WALL_COLLISION_TYPE = 1
+WALL_COLLISION_TYPE = 128
+"""Wall box k has collision type ``WALL_COLLISION_TYPE + k`` (its handlers get the box)."""
 ROBOT_COLLISION_TYPE = 16
 """Robot k's hull has collision type ``ROBOT_COLLISION_TYPE + k``: each pair's handler then
 receives the robots' indices as its data, and no callback has to look its shapes up."""
@@ -241,10 +242,12 @@ class PhysicsWorld:
         shape = pymunk.Poly(self._space.static_body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
         elasticity, friction = self.config.contacts.shape_materials()["wall"]
         shape.elasticity, shape.friction = elasticity, friction
-        shape.collision_type = WALL_COLLISION_TYPE
+        shape.collision_type = WALL_COLLISION_TYPE + len(self._wall_boxes)
+        self._wall_boxes.append((x0, y0, x1, y1))
         self._space.add(shape)
 
     def _build_walls(self) -> None:
+        self._wall_boxes: list[tuple[float, float, float, float]] = []
         f = self.field
         outer_x = f.half_length_m + f.boundary_width_m
         outer_y = f.half_width_m + f.boundary_width_m
@@ -296,11 +299,12 @@ class PhysicsWorld:
             robot = ROBOT_COLLISION_TYPE + index
             space.on_collision(BALL_COLLISION_TYPE, robot, begin=self._begin_callback,
                                pre_solve=self._pre_solve_callback, data=index)
-            space.on_collision(WALL_COLLISION_TYPE, robot, pre_solve=self._round_hull_callback,
-                               data=(None, index))
+            for k, box in enumerate(self._wall_boxes):
+                space.on_collision(WALL_COLLISION_TYPE + k, robot,
+                                   pre_solve=self._wall_robot_callback, data=(box, index))
             for other in range(index):
                 space.on_collision(ROBOT_COLLISION_TYPE + other, robot,
-                                   pre_solve=self._round_hull_callback, data=(other, index))
+                                   pre_solve=self._robot_robot_callback, data=(other, index))
 
     def _check_records_in_place(self) -> None:
         """Fail loudly if pymunk's batch reader does not write into ``_records`` in place."""
@@ -811,81 +815,116 @@ class PhysicsWorld:
         except BaseException as error:  # noqa: BLE001 - re-raised by step()
             self._fail(error)
 
-    def _round_hull_callback(self, arbiter: pymunk.Arbiter, space: pymunk.Space,
-                             data: tuple[int | None, int]) -> None:
+    # A robot's hull is a polygon, so its round part pressed square against a wall or another
+    # robot touches with a whole edge: two contact points 15 mm apart, for which Chipmunk's
+    # sequential-impulse solver does not converge in its iterations, and the robot spins as if
+    # it had been hit off centre (docs/physics.md, section 3). The true hull is a circle of
+    # radius R cut flat at d in front of the centre. The two callbacks below give Chipmunk the
+    # true hull's contact whenever a robot meets the other body with its arc: the point of the
+    # circle on the line from its centre to the nearest point of the other body (a wall box, or
+    # the other robot's true hull: its arc, its flat front or a front corner), with that line as
+    # the normal. If Chipmunk made two contact points, both get this one, so the solver splits
+    # one impulse between them and cannot turn the robot. A robot meets the other body with its
+    # arc when the direction from its centre to that nearest point is more than the front's half
+    # angle away from its heading. Front against front (or against a wall) is left to Chipmunk,
+    # whose polygons are exact there.
+
+    def _wall_robot_callback(self, arbiter: pymunk.Arbiter, space: pymunk.Space,
+                             data: tuple[tuple[float, float, float, float], int]) -> None:
         try:
-            self._round_hull_contact(arbiter, *data)
+            self._wall_robot_contact(arbiter, *data)
         except BaseException as error:  # noqa: BLE001 - re-raised by step()
             self._fail(error)
 
-    def _round_hull_contact(self, arbiter: pymunk.Arbiter, index_a: int | None,
-                            index_b: int) -> None:
-        """Contacts of a robot's round back and sides as those of the true circle (see below).
+    def _robot_robot_callback(self, arbiter: pymunk.Arbiter, space: pymunk.Space,
+                              data: tuple[int, int]) -> None:
+        try:
+            self._robot_robot_contact(arbiter, *data)
+        except BaseException as error:  # noqa: BLE001 - re-raised by step()
+            self._fail(error)
 
-        The hull is a polygon, so a round part pressed square against a wall or another robot
-        touches with a whole edge: two contact points 15 mm apart, for which Chipmunk's
-        sequential-impulse solver does not converge in its iterations, and the robot spins as
-        if it had been hit off centre (docs/physics.md, section 3). A circle touches at one
-        point on the line through its centre. Which part of a hull touches follows from the
-        contact normal: a convex body touches a plane with its extreme point in the direction
-        of the plane, which is on the flat front if that direction is within the front's half
-        angle of the heading, and on the arc otherwise. When a robot touches with its arc, the
-        contact becomes that one point of the circle of radius R (twice, if Chipmunk made two,
-        so the solver splits one impulse): against a wall or a flat front, the circle's point
-        nearest the plane; against another arc, the points on the line between the centres.
-        Contacts of flat faces only (a front against a wall or a front, two points 90 mm
-        apart, which the solver handles) are left as they are.
-
-        Args:
-            arbiter: the contact; shape a is the wall or robot ``index_a``, shape b robot
-                ``index_b``.
-            index_a: the first robot's index, or None for a wall.
-            index_b: the second robot's index.
-        """
-        nx, ny = arbiter.normal  # from shape a to shape b
-        bodies = self._robot_bodies
-        body_b = bodies[index_b]
-        cos_front = self._cos_front_half_angle
-        angle = body_b.angle
-        arc_b = -(nx * math.cos(angle) + ny * math.sin(angle)) < cos_front  # b touches along -n
-        if index_a is None:
-            body_a = None
-            arc_a = False  # a wall: a plane
-        else:
-            body_a = bodies[index_a]
-            angle = body_a.angle
-            arc_a = nx * math.cos(angle) + ny * math.sin(angle) < cos_front  # a touches along n
-        if not (arc_a or arc_b):
-            return
+    def _wall_robot_contact(self, arbiter: pymunk.Arbiter,
+                            box: tuple[float, float, float, float], index: int) -> None:
+        """A wall box (shape a) and robot ``index`` (shape b): the circle's contact if the
+        robot meets the box with its arc (see above)."""
+        x0, y0, x1, y1 = box
+        body = self._robot_bodies[index]
+        cx, cy = body.position
+        px, py = min(max(cx, x0), x1), min(max(cy, y0), y1)  # the box's point nearest the centre
+        dx, dy = cx - px, cy - py
+        distance = math.hypot(dx, dy)
+        if distance < 1e-9:
+            return  # the centre inside the wall: only Chipmunk can push it out
+        nx, ny = dx / distance, dy / distance  # from the wall to the robot
+        angle = body.angle
+        if -(nx * math.cos(angle) + ny * math.sin(angle)) >= self._cos_front_half_angle:
+            return  # it meets the wall with its flat front or a front corner
         radius = self._hull_radius
+        self._set_contact(arbiter, nx, ny, px, py, cx - radius * nx, cy - radius * ny)
+
+    def _robot_robot_contact(self, arbiter: pymunk.Arbiter, index_a: int, index_b: int) -> None:
+        """Robots ``index_a`` (shape a) and ``index_b`` (shape b): the circle's contact if
+        either meets the other with its arc (see above)."""
+        body_a, body_b = self._robot_bodies[index_a], self._robot_bodies[index_b]
+        ax, ay = body_a.position
         bx, by = body_b.position
-        point_set = arbiter.contact_point_set
-        contacts = point_set.points
-        if not contacts:
-            return
-        if arc_a and arc_b:
-            ax, ay = body_a.position
-            dx, dy = bx - ax, by - ay
-            length = math.hypot(dx, dy)
-            if length < 1e-9:
-                return
-            nx, ny = dx / length, dy / length
-            pa = (ax + radius * nx, ay + radius * ny)
-            pb = (bx - radius * nx, by - radius * ny)
-        elif arc_b:  # a plane (a wall or a front) against b's circle
-            pb = (bx - radius * nx, by - radius * ny)
-            qx, qy = contacts[0].point_a
-            depth = (qx - pb[0]) * nx + (qy - pb[1]) * ny
-            pa = (pb[0] + depth * nx, pb[1] + depth * ny)
-        else:  # a's circle against b's front
-            ax, ay = body_a.position
-            pa = (ax + radius * nx, ay + radius * ny)
-            qx, qy = contacts[0].point_b
-            depth = (qx - pa[0]) * nx + (qy - pa[1]) * ny
-            pb = (pa[0] + depth * nx, pa[1] + depth * ny)
-        one = pymunk.ContactPoint(pymunk.Vec2d(*pa), pymunk.Vec2d(*pb), 0.0)
-        arbiter.contact_point_set = pymunk.ContactPointSet(pymunk.Vec2d(nx, ny),
-                                                           [one] * len(contacts))
+        angle_a, angle_b = body_a.angle, body_b.angle
+        ca, sa = math.cos(angle_a), math.sin(angle_a)
+        cb, sb = math.cos(angle_b), math.sin(angle_b)
+        cos_front = self._cos_front_half_angle
+        radius = self._hull_radius
+        near = self._nearest_on_hull(ax, ay, ca, sa, bx, by)  # b as a circle against a's hull
+        if near is not None:
+            px, py = near
+            dx, dy = bx - px, by - py
+            distance = math.hypot(dx, dy)
+            if distance > 1e-9:
+                nx, ny = dx / distance, dy / distance  # from a to b
+                if -(nx * cb + ny * sb) < cos_front:  # b meets a with its arc
+                    self._set_contact(arbiter, nx, ny, px, py, bx - radius * nx,
+                                      by - radius * ny)
+                    return
+        near = self._nearest_on_hull(bx, by, cb, sb, ax, ay)  # a as a circle against b's hull
+        if near is not None:
+            px, py = near
+            dx, dy = px - ax, py - ay
+            distance = math.hypot(dx, dy)
+            if distance > 1e-9:
+                nx, ny = dx / distance, dy / distance  # from a to b
+                if nx * ca + ny * sa < cos_front:  # a meets b with its arc
+                    self._set_contact(arbiter, nx, ny, ax + radius * nx, ay + radius * ny,
+                                      px, py)
+
+    def _nearest_on_hull(self, cx: float, cy: float, c: float, s: float, qx: float,
+                         qy: float) -> tuple[float, float] | None:
+        """The point of a robot's true hull (centre (cx, cy), heading (c, s)) nearest to the
+        point q outside it, or None if q is inside the hull."""
+        lx = c * (qx - cx) + s * (qy - cy)
+        ly = c * (qy - cy) - s * (qx - cx)
+        r = math.hypot(lx, ly)
+        radius = self._hull_radius
+        if lx < self._cos_front_half_angle * r:  # outside the front's angle: on the arc
+            if r <= radius:
+                return None
+            hx, hy = radius * lx / r, radius * ly / r
+        else:  # the flat front, or the nearer front corner
+            front = self._front_d
+            if lx <= front:
+                return None
+            half = self._front_half_width
+            hx, hy = front, (ly if -half <= ly <= half else math.copysign(half, ly))
+        return cx + c * hx - s * hy, cy + s * hx + c * hy
+
+    @staticmethod
+    def _set_contact(arbiter: pymunk.Arbiter, nx: float, ny: float, ax: float, ay: float,
+                     bx: float, by: float) -> None:
+        """Make every contact point of the arbiter (a on shape a, b on shape b) these points,
+        with normal n (from shape a to shape b)."""
+        count = len(arbiter.contact_point_set.points)
+        if count:
+            point = pymunk.ContactPoint(pymunk.Vec2d(ax, ay), pymunk.Vec2d(bx, by), 0.0)
+            arbiter.contact_point_set = pymunk.ContactPointSet(pymunk.Vec2d(nx, ny),
+                                                               [point] * count)
 
     def _ball_robot_begin(self, robot: int) -> None:
         self._touches.append(self._touch_event(robot, "contact"))

@@ -470,15 +470,17 @@ class WorldTracker:
             # old, so apply them at the current time rather than predicting backwards (Q would
             # be negative for dt < 0).
             t_s = self._time_s
-        if frame.balls:
-            self._update_ball(frame.balls, t_s)
-        if frame.robots:
-            self._update_robots(frame.robots, t_s)
-        if self._pending:
-            for track in self._pending:
-                if track.pending:  # steady, but nothing accepted this frame: predict after all
-                    self._leave_steady(track)
-            self._pending.clear()
+        try:
+            if frame.balls:
+                self._update_ball(frame.balls, t_s)
+            if frame.robots:
+                self._update_robots(frame.robots, t_s)
+        finally:
+            if self._pending:
+                for track in self._pending:
+                    if track.pending:  # steady, but nothing accepted this frame: predict now
+                        self._leave_steady(track)
+                self._pending.clear()
 
     def estimate(self, time_s: float) -> WorldState:
         """The world predicted to ``time_s`` from the current filters (which are not changed).
@@ -686,11 +688,12 @@ class WorldTracker:
             d2 = (s11 * cx * cx - 2.0 * s01 * cx * cy + s00 * cy * cy) / det
             if d2 < best_d2:
                 best_d2, best_e2, ex, ey = d2, cx * cx + cy * cy, cx, cy
-        if best_d2 > cfg.ball_gate_chi2 and best_e2 > cfg.ball_gate_min_m**2:
-            return False
+        if not (best_d2 <= cfg.ball_gate_chi2 or best_e2 <= cfg.ball_gate_min_m**2):
+            return False  # written as the full path's test, so that NaN fails it too
         (k00, k01), (k10, k11), (k20, k21), (k30, k31) = steady.gain
-        track.kf.x[:, 0] = (px + k00 * ex + k01 * ey, py + k10 * ex + k11 * ey,
-                            vx + k20 * ex + k21 * ey, vy + k30 * ex + k31 * ey)
+        # A new array, as filterpy makes at every step (a caller may keep the old one).
+        track.kf.x = np.array([[px + k00 * ex + k01 * ey], [py + k10 * ex + k11 * ey],
+                               [vx + k20 * ex + k21 * ey], [vy + k30 * ex + k31 * ey]])
         track.pending = False
         self._n_steady += 1
         self._accepted(track, t_s, cfg.ball_confirm_detections)
@@ -810,8 +813,8 @@ class WorldTracker:
         ey = detection.y_m - py
         s00, s01, s11 = steady.s00, steady.s01, steady.s11
         d2 = (s11 * ex * ex - 2.0 * s01 * ex * ey + s00 * ey * ey) / (s00 * s11 - s01 * s01)
-        if d2 > cfg.robot_gate_chi2 and ex * ex + ey * ey > cfg.robot_gate_min_m**2:
-            return False
+        if not (d2 <= cfg.robot_gate_chi2 or ex * ex + ey * ey <= cfg.robot_gate_min_m**2):
+            return False  # written as the full path's test, so that NaN fails it too
         gain = steady.gain
         if heading is None:
             (k00, k01), (k10, k11), (k20, k21), (k30, k31), (k40, k41), (k50, k51) = gain
@@ -825,11 +828,13 @@ class WorldTracker:
             new = (px + k00 * ex + k01 * ey + k02 * eth, py + k10 * ex + k11 * ey + k12 * eth,
                    pth + k20 * ex + k21 * ey + k22 * eth, vx + k30 * ex + k31 * ey + k32 * eth,
                    vy + k40 * ex + k41 * ey + k42 * eth, om + k50 * ex + k51 * ey + k52 * eth)
-        column = track.kf.x
-        column[:, 0] = new
         th = new[2]
         if th > math.pi or th <= -math.pi:
-            column[2, 0] = wrap_angle(th)
+            new = (new[0], new[1], wrap_angle(th), new[3], new[4], new[5])
+        # A new array, as filterpy makes at every step (a caller may keep the old one).
+        column = np.array(new)
+        column.shape = (6, 1)
+        track.kf.x = column
         track.pending = False
         self._n_steady += 1
         self._accepted(track, t_s, cfg.robot_confirm_detections)

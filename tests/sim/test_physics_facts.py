@@ -460,6 +460,25 @@ def test_a_robot_hitting_a_wall_with_its_round_part_never_spins_at_any_heading()
         assert vy == pytest.approx(-0.4, rel=1e-6), heading
 
 
+@pytest.mark.parametrize("beyond_rad", [0.005, 0.02, 0.3])
+def test_robots_meeting_arc_to_arc_beside_a_front_corner_do_not_spin(beyond_rad):
+    """The line of centres just outside robot a's front angle: both touch with their arcs, the
+    normal is the line of centres, so neither turns (two discs meeting head on)."""
+    angle = math.acos(0.075 / 0.0875) + beyond_rad
+    unit = np.array([math.cos(angle), math.sin(angle)])
+    world = PhysicsWorld("ssl2010", n_per_team=1, config=UNDAMPED)
+    world.place_ball(-2.5, -1.8)
+    world.place_robot(0, 0, 0.0, 0.0, 0.0)
+    world.place_robot(1, 0, *(0.19 * unit), 0.0, *(-2.0 * unit))
+    for _ in range(60):
+        world.step(np.zeros((2, 4)))
+    velocity = world.state().robot_velocity
+    np.testing.assert_allclose(velocity[:, 2], 0.0, atol=1e-9)
+    # Equal masses, e = 0.1 along the line of centres: (1 + e) / 2 and (1 - e) / 2 of -2 m/s.
+    np.testing.assert_allclose(velocity[0, :2], -1.1 * unit, atol=1e-6)
+    np.testing.assert_allclose(velocity[1, :2], -0.9 * unit, atol=1e-6)
+
+
 @pytest.mark.parametrize("case, headings, speeds, expected", [
     # Back to back at 2 m/s each: equal masses, e = 0.1, so each leaves at 0.1 * 2 m/s.
     ("back to back", (math.pi, 0.0), (2.0, -2.0), (-0.2, 0.2)),

@@ -111,3 +111,32 @@ def test_jittered_clock_takes_filterpys_full_path(monkeypatch, jitter_s):
     _, tracker = _run(_scene(300, seed=7, jitter_s=jitter_s), True, monkeypatch)
     assert tracker.counters.steady_updates == 0
     assert tracker.counters.measurements_used > 1000
+
+
+def test_steady_path_gives_a_new_state_array_every_frame(monkeypatch):
+    """Like filterpy: a caller that keeps ``filter.x`` of every frame keeps the history."""
+    frames = _scene(120, seed=8)
+    monkeypatch.setattr(kalman, "STEADY_RELATIVE_TOLERANCE", 1e-12)
+    tracker = WorldTracker(TrackerConfig())
+    kept = []
+    for _, frame in frames[:120]:
+        tracker.update(frame)
+        kept.append(tracker.robot_filter(Team.BLUE, 1).x)
+    assert tracker.counters.steady_updates > 0
+    assert len({id(x) for x in kept}) == len(kept)
+    xs = [x[0, 0] for x in kept]
+    assert xs[100] != xs[119]
+
+
+def test_steady_gate_rejects_a_nan_detection_like_the_full_path(monkeypatch):
+    """Only direct API callers can send NaN (the vision decoder refuses it); it is gated."""
+    for steady in (True, False):
+        monkeypatch.setattr(kalman, "STEADY_RELATIVE_TOLERANCE", 1e-12 if steady else -1.0)
+        tracker = WorldTracker(TrackerConfig())
+        for k in range(200):
+            tracker.update(robot_frame(k, k * PERIOD_S, robot(Team.BLUE, 1, 0.5, 0.2, 0.3)))
+        assert (tracker.counters.steady_updates > 0) == steady
+        tracker.update(robot_frame(200, 200 * PERIOD_S, robot(Team.BLUE, 1, math.nan, 0.2, 0.3)))
+        assert tracker.counters.measurements_gated == 1
+        state = tracker.estimate(200 * PERIOD_S).robot(Team.BLUE, 1)
+        assert state.x_m == pytest.approx(0.5, abs=1e-3)
