@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import ctypes
+import ctypes.util
 import importlib
 import json
 import logging
@@ -85,6 +87,34 @@ def set_niceness(value: int, program: str) -> bool:
     return True
 
 
+MCL_CURRENT, MCL_FUTURE = 1, 2  # <sys/mman.h> on Linux
+
+
+def lock_memory(program: str) -> bool:
+    """Keep all of this process's memory in RAM (mlockall(2)); False (and a message) if not
+    allowed.
+
+    Without it the kernel may page out the server's code and data that it has not touched for
+    a while (on the course machines a memory-reclaim daemon does so every few minutes), and the
+    next touch waits for the disk: a stall of tens of milliseconds that is neither the CPU nor
+    the server's own work.
+    """
+    try:
+        libc = ctypes.CDLL(ctypes.util.find_library("c") or "libc.so.6", use_errno=True)
+        failed = libc.mlockall(MCL_CURRENT | MCL_FUTURE) != 0
+    except (OSError, AttributeError):
+        print(f"{program}: --lock-memory: this system has no mlockall; leave --lock-memory "
+              f"out.", file=sys.stderr)
+        return False
+    if failed:
+        reason = os.strerror(ctypes.get_errno())
+        print(f"{program}: --lock-memory: not allowed ({reason}); locking the memory needs root "
+              f"(CAP_IPC_LOCK) or a memlock limit above the process's size (ulimit -l). Run it "
+              f"with sudo, or leave --lock-memory out.", file=sys.stderr)
+        return False
+    return True
+
+
 def _udp_or_none(what: str):
     from framework.server.endpoints import parse_udp_url
 
@@ -156,6 +186,10 @@ def build_parser() -> argparse.ArgumentParser:
                         help="run at this niceness, -20 (first in line for the CPU) to 19; on "
                              "a shared computer -20 keeps other programs from delaying the 60 Hz "
                              "cycle (below 0 needs root; default 0: unchanged)")
+    server.add_argument("--lock-memory", action="store_true",
+                        help="keep the server's memory in RAM (mlockall), so that nothing it "
+                             "needs is paged out and read back in the middle of a cycle "
+                             "(needs root)")
     from framework.gui.cli import add_gui_options
     add_gui_options(server, "the server (field, clients, manual control, connection log)")
     _add_logging(server)
@@ -179,6 +213,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench_server.add_argument("--nice", type=_niceness, default=0, metavar="N",
                               help="run the real-time server (not its load) at this niceness, "
                                    "-20..19 (below 0 needs root; default 0)")
+    bench_server.add_argument("--lock-memory", action="store_true",
+                              help="lock the real-time server's memory in RAM (mlockall; "
+                                   "needs root)")
     bench_server.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     _add_logging(bench_server, default="WARNING")
     for name in COMMAND_MODULES:
@@ -226,6 +263,9 @@ def run_server(args: argparse.Namespace) -> int:
         print(f"kickoff server: {error}", file=sys.stderr)
         return 2
     if args.nice and not set_niceness(args.nice, "kickoff server"):
+        server.close()
+        return 2
+    if args.lock_memory and not lock_memory("kickoff server"):
         server.close()
         return 2
     log.info("serving clients on udp://%s:%d; vision %s; referee %s; radio blue %s, yellow %s",

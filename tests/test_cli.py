@@ -14,7 +14,8 @@ KICKOFF = [sys.executable, "-m", "framework.cli"]
 def test_server_help_explains_every_option():
     text = build_parser()._subparsers._group_actions[0].choices["server"].format_help()
     for option in ("--vision", "--referee", "--refbox", "--radio-blue", "--radio-yellow",
-                   "--port", "--bind", "--field", "--client-timeout", "--nice", "--log-level",
+                   "--port", "--bind", "--field", "--client-timeout", "--nice", "--lock-memory",
+                   "--log-level",
                    "--log-format"):
         assert option in text
     assert "224.5.23.2:10020" in text and "10700" in text and "serial:/dev/ttyUSB0" in text
@@ -60,3 +61,22 @@ def test_a_nicer_server_runs_and_a_forbidden_niceness_is_explained():
                                   timeout=60)
     assert unprivileged.returncode == 2, unprivileged.stderr
     assert "--nice -5: not allowed; a niceness below 0 needs root" in unprivileged.stderr
+
+
+def test_locked_memory_is_locked_and_a_forbidden_lock_is_explained():
+    """mlockall(2) needs CAP_IPC_LOCK (root) or a memlock limit above the process's size."""
+    probe = ("import sys; from framework.cli import lock_memory; ok = lock_memory('probe'); "
+             "print(ok, [l for l in open('/proc/self/status') if l.startswith('VmLck')][0])")
+    locked = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                            timeout=60)
+    assert locked.stdout.startswith("True"), locked.stderr
+    assert int(locked.stdout.split()[2]) > 1000  # kB: the interpreter and its libraries
+    base = KICKOFF + ["server", "--vision", "udp://127.0.0.1:0", "--referee", "none",
+                      "--bind", "127.0.0.1", "--port", "0", "--duration", "0.3"]
+    unprivileged = subprocess.run(["setpriv", "--reuid", "65534", "--regid", "65534",
+                                   "--clear-groups", "--inh-caps=-all", "--bounding-set=-all",
+                                   *base, "--lock-memory"], capture_output=True, text=True,
+                                  timeout=60)
+    assert unprivileged.returncode == 2, unprivileged.stderr
+    assert "--lock-memory: not allowed" in unprivileged.stderr
+    assert "needs root (CAP_IPC_LOCK)" in unprivileged.stderr

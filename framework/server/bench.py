@@ -158,52 +158,80 @@ def read_run_queue_wait(path: str = "/proc/self/schedstat") -> float | None:
         return None
 
 
-def stall_witness(samples: list[tuple[float, float | None, float | None]],
-                  missed_at: list[tuple[float, float]]) -> dict:
-    """Who had the CPU when a cycle was missed: the hypervisor (steal) or other processes.
+def read_major_faults(path: str = "/proc/self/stat") -> int | None:
+    """Major page faults of this process so far (``majflt``, field 12 of ``/proc/PID/stat``).
+
+    A major fault is a page the process touched that was not in memory (its code or data had
+    been paged out, and had to be read back from disk): the process sleeps meanwhile, which is
+    neither steal time nor waiting for a CPU. None if the file is missing or unreadable.
+    """
+    try:
+        with open(path, encoding="ascii") as handle:
+            text = handle.read()
+        # Field 2, the command name in parentheses, may itself hold spaces or parentheses.
+        return int(text[text.rindex(")") + 1:].split()[9])
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def stall_witness(samples: list[tuple], missed_at: list[tuple[float, float]]) -> dict:
+    """Who had the CPU when a cycle was missed: the hypervisor (steal), other processes, or
+    the disk (major page faults).
 
     Args:
-        samples: (clock time, machine steal s, this process's run-queue wait s), about once a
-            second, in time order.
+        samples: (clock time, machine steal s, this process's run-queue wait s, this
+            process's major page faults), about once a second, in time order; the fourth item
+            may be left out.
         missed_at: (clock time, lateness s) of each missed cycle.
 
     Returns:
-        For each missed cycle, the machine's steal time and the server's own run-queue wait
-        over the sampling intervals its stall overlaps; and the medians per interval over the
-        whole run, to compare with.
+        For each missed cycle, the machine's steal time, the server's own run-queue wait and
+        its major page faults over the sampling intervals its stall overlaps; and the medians
+        per interval over the whole run, to compare with.
     """
-    def delta(a: float | None, b: float | None) -> float | None:
+    def delta(a, b):
         return None if a is None or b is None else b - a
 
-    intervals = [(t0, t1, delta(s0, s1), delta(w0, w1))
-                 for (t0, s0, w0), (t1, s1, w1) in zip(samples, samples[1:])]
+    samples = [tuple(sample) + (None,) * (4 - len(sample)) for sample in samples]
+    intervals = [(t0, t1, delta(s0, s1), delta(w0, w1), delta(f0, f1))
+                 for (t0, s0, w0, f0), (t1, s1, w1, f1) in zip(samples, samples[1:])]
     misses = []
     for when, lateness in missed_at:
-        overlapping = [(s, w) for t0, t1, s, w in intervals
+        overlapping = [(s, w, f) for t0, t1, s, w, f in intervals
                        if t0 <= when and when - lateness <= t1]
-        steal = [s for s, _ in overlapping if s is not None]
-        wait = [w for _, w in overlapping if w is not None]
+        steal = [s for s, _, _ in overlapping if s is not None]
+        wait = [w for _, w, _ in overlapping if w is not None]
+        faults = [f for _, _, f in overlapping if f is not None]
         misses.append({"at_s": round(when - samples[0][0], 3) if samples else None,
                        "late_ms": round(lateness * 1e3, 1),
                        "steal_ms": round(sum(steal) * 1e3) if steal else None,
-                       "wait_ms": round(sum(wait) * 1e3, 1) if wait else None})
-    steals = [s for _, _, s, _ in intervals if s is not None]
-    waits = [w for _, _, _, w in intervals if w is not None]
+                       "wait_ms": round(sum(wait) * 1e3, 1) if wait else None,
+                       "major_faults": sum(faults) if faults else None})
+    steals = [i[2] for i in intervals if i[2] is not None]
+    waits = [i[3] for i in intervals if i[3] is not None]
+    faults = [i[4] for i in intervals if i[4] is not None]
     return {"intervals": len(intervals),
             "median_steal_ms": round(statistics.median(steals) * 1e3, 1) if steals else None,
             "median_wait_ms": round(statistics.median(waits) * 1e3, 2) if waits else None,
             "total_steal_s": round(sum(steals), 2) if steals else None,
+            "total_major_faults": sum(faults) if faults else None,
             "misses": misses}
+
+
+def _cpu_sample(clock) -> tuple:
+    steal = read_cpu_times()
+    return (clock(), None if steal is None else steal[0], read_run_queue_wait(),
+            read_major_faults())
 
 
 async def _sample_cpu(samples: list, clock, period_s: float = 1.0) -> None:
     while True:
-        steal = read_cpu_times()
-        samples.append((clock(), None if steal is None else steal[0], read_run_queue_wait()))
+        samples.append(_cpu_sample(clock))
         await asyncio.sleep(period_s)
 
 
-async def _realtime(duration_s: float, clients: int, nice: int = 0) -> dict:
+async def _realtime(duration_s: float, clients: int, nice: int = 0,
+                    lock_memory: bool = False) -> dict:
     core = ServerCore(ServerConfig(), start_time=time.monotonic())
     server = RealtimeServer(core, ("127.0.0.1", 0), vision=parse_udp_url("udp://127.0.0.1:0"))
     vision_port = server.vision_sock.getsockname()[1]
@@ -219,16 +247,23 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0) -> dict:
             await load.wait()
             server.close()
             raise SystemExit(2)
+    if lock_memory:
+        from framework.cli import lock_memory as lock
+        if not lock("kickoff bench server"):
+            load.kill()
+            await load.wait()
+            server.close()
+            raise SystemExit(2)
     samples: list = []
     sampler = asyncio.ensure_future(_sample_cpu(samples, server.clock))
     stats = await server.run(duration_s + 0.5)
     sampler.cancel()
-    steal = read_cpu_times()
-    samples.append((server.clock(), None if steal is None else steal[0], read_run_queue_wait()))
+    samples.append(_cpu_sample(server.clock))
     out, _ = await load.communicate()
     server.close()
     report = json.loads(out.decode().strip().splitlines()[-1])
-    return {"duration_s": duration_s, "clients": clients, "nice": nice, "cycles": stats.cycles,
+    return {"duration_s": duration_s, "clients": clients, "nice": nice,
+            "lock_memory": lock_memory, "cycles": stats.cycles,
             "missed_cycles": stats.missed_cycles,
             "frames_from_vision": stats.frames_from_vision,
             "frames_from_timer": stats.frames_from_timer,
@@ -263,7 +298,8 @@ def run_server_bench(args) -> int:
     if args.realtime > 0:
         print(f"real time: {args.realtime:g} s with 10 client processes' worth of load ...",
               flush=True)
-        results["realtime"] = rt = asyncio.run(_realtime(args.realtime, 10, args.nice))
+        results["realtime"] = rt = asyncio.run(_realtime(args.realtime, 10, args.nice,
+                                                         args.lock_memory))
         print(f"  {rt['cycles']} cycles, missed {rt['missed_cycles']}; frames from vision "
               f"{rt['frames_from_vision']}, from the timer {rt['frames_from_timer']}")
         if rt["vision_to_last_see"]:
@@ -277,11 +313,12 @@ def run_server_bench(args) -> int:
         stalls = rt["stalls"]
         print(f"  machine: steal {stalls['total_steal_s']} s in total, median "
               f"{stalls['median_steal_ms']} ms per second; the server waiting for a CPU: "
-              f"median {stalls['median_wait_ms']} ms per second")
+              f"median {stalls['median_wait_ms']} ms per second; the server's major page "
+              f"faults: {stalls['total_major_faults']}")
         for miss in stalls["misses"]:
             print(f"    missed at {miss['at_s']} s, {miss['late_ms']} ms late; in that second "
                   f"steal {miss['steal_ms']} ms, the server waiting for a CPU "
-                  f"{miss['wait_ms']} ms")
+                  f"{miss['wait_ms']} ms, major page faults {miss['major_faults']}")
     if args.json:
         with open(args.json, "w") as handle:
             json.dump(results, handle, indent=2)

@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from framework.server.bench import read_cpu_times, read_run_queue_wait, stall_witness
+from framework.server.bench import (read_cpu_times, read_major_faults, read_run_queue_wait,
+                                    stall_witness)
 
 # The first line of Linux's /proc/stat (proc(5)): user nice system idle iowait irq softirq steal
 # guest guest_nice, in USER_HZ (100 per second).
@@ -39,6 +40,29 @@ def test_a_miss_is_charged_the_steal_of_the_seconds_its_stall_overlaps():
     assert witness["median_steal_ms"] == 10.0  # of 10, 10, 60, 10
     assert witness["total_steal_s"] == 0.09
     first, second = witness["misses"]
-    assert first == {"at_s": 2.5, "late_ms": 40.0, "steal_ms": 60, "wait_ms": 1.0}
+    assert first == {"at_s": 2.5, "late_ms": 40.0, "steal_ms": 60, "wait_ms": 1.0,
+                     "major_faults": None}  # three-item samples: no fault counts
     # A stall from 2.975 s to 3.02 s overlaps the seconds [2, 3] and [3, 4].
     assert second["steal_ms"] == 70 and second["wait_ms"] == 2.0
+
+
+def test_major_faults_are_field_12_of_proc_pid_stat(tmp_path):
+    # proc(5): pid (comm) state ppid pgrp session tty_nr tpgid flags minflt cminflt majflt ...;
+    # the command name may hold spaces and parentheses.
+    path = tmp_path / "stat"
+    path.write_text("4242 (kick (off) x) S 1 4242 4242 0 -1 4194560 8123 0 37 0 120 30 0 0 "
+                    "20 0 3 0 1000 123456789 9000 18446744073709551615\n")
+    assert read_major_faults(str(path)) == 37
+    assert read_major_faults(str(tmp_path / "absent")) is None
+    (tmp_path / "odd").write_text("no fields here\n")
+    assert read_major_faults(str(tmp_path / "odd")) is None
+    assert read_major_faults() >= 0  # this process, on Linux
+
+
+def test_a_miss_is_charged_the_major_faults_of_the_seconds_its_stall_overlaps():
+    samples = [(0.0, 5.00, 0.000, 10), (1.0, 5.01, 0.001, 10), (2.0, 5.02, 0.002, 14),
+               (3.0, 5.03, 0.003, 14)]
+    witness = stall_witness(samples, [(1.5, 0.03), (2.5, 0.02)])
+    assert witness["total_major_faults"] == 4
+    assert [miss["major_faults"] for miss in witness["misses"]] == [4, 0]
+    assert witness["misses"][0]["steal_ms"] == 10
