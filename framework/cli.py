@@ -87,6 +87,34 @@ def set_niceness(value: int, program: str) -> bool:
     return True
 
 
+def _rt_priority(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if not 1 <= value <= 99:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a real-time priority (1 to 99)")
+    return value
+
+
+def set_rt_priority(value: int, program: str) -> bool:
+    """Run this process in the SCHED_FIFO class at ``value``; False (and a message) if not
+    allowed.
+
+    A SCHED_FIFO process runs as soon as it is ready, ahead of every ordinary process and
+    kernel thread, whatever their niceness; Linux still keeps 5 % of each second for the others
+    (``/proc/sys/kernel/sched_rt_runtime_us``), so a bug cannot freeze the computer.
+    """
+    try:
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(value))
+    except PermissionError:
+        print(f"{program}: --rt-priority {value}: not allowed; the real-time class needs root "
+              f"(or CAP_SYS_NICE, or an rtprio limit: ulimit -r). Run it with sudo, or leave "
+              f"--rt-priority out.", file=sys.stderr)
+        return False
+    return True
+
+
 MCL_CURRENT, MCL_FUTURE = 1, 2  # <sys/mman.h> on Linux
 
 
@@ -186,6 +214,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="run at this niceness, -20 (first in line for the CPU) to 19; on "
                              "a shared computer -20 keeps other programs from delaying the 60 Hz "
                              "cycle (below 0 needs root; default 0: unchanged)")
+    server.add_argument("--rt-priority", type=_rt_priority, default=None, metavar="P",
+                        help="run in the real-time class (SCHED_FIFO) at priority 1-99, ahead "
+                             "of every ordinary program whatever its niceness (needs root)")
     server.add_argument("--lock-memory", action="store_true",
                         help="keep the server's memory in RAM (mlockall), so that nothing it "
                              "needs is paged out and read back in the middle of a cycle "
@@ -213,6 +244,9 @@ def build_parser() -> argparse.ArgumentParser:
     bench_server.add_argument("--nice", type=_niceness, default=0, metavar="N",
                               help="run the real-time server (not its load) at this niceness, "
                                    "-20..19 (below 0 needs root; default 0)")
+    bench_server.add_argument("--rt-priority", type=_rt_priority, default=None, metavar="P",
+                              help="run the real-time server in the SCHED_FIFO class at "
+                                   "priority 1-99 (needs root)")
     bench_server.add_argument("--lock-memory", action="store_true",
                               help="lock the real-time server's memory in RAM (mlockall; "
                                    "needs root)")
@@ -266,6 +300,9 @@ def run_server(args: argparse.Namespace) -> int:
         server.close()
         return 2
     if args.lock_memory and not lock_memory("kickoff server"):
+        server.close()
+        return 2
+    if args.rt_priority and not set_rt_priority(args.rt_priority, "kickoff server"):
         server.close()
         return 2
     log.info("serving clients on udp://%s:%d; vision %s; referee %s; radio blue %s, yellow %s",

@@ -15,7 +15,7 @@ def test_server_help_explains_every_option():
     text = build_parser()._subparsers._group_actions[0].choices["server"].format_help()
     for option in ("--vision", "--referee", "--refbox", "--radio-blue", "--radio-yellow",
                    "--port", "--bind", "--field", "--client-timeout", "--nice", "--lock-memory",
-                   "--log-level",
+                   "--rt-priority", "--log-level",
                    "--log-format"):
         assert option in text
     assert "224.5.23.2:10020" in text and "10700" in text and "serial:/dev/ttyUSB0" in text
@@ -30,6 +30,8 @@ def test_server_help_explains_every_option():
     (["server", "--nice", "-21"], "not a niceness (-20 to 19)"),
     (["server", "--nice", "fast"], "not a whole number"),
     (["bench", "server", "--nice", "20"], "not a niceness (-20 to 19)"),
+    (["server", "--rt-priority", "0"], "not a real-time priority (1 to 99)"),
+    (["bench", "server", "--rt-priority", "high"], "not a whole number"),
 ])
 def test_bad_options_are_refused_with_the_reason(argv, complaint):
     result = subprocess.run(KICKOFF + argv, capture_output=True, text=True, timeout=60)
@@ -80,3 +82,20 @@ def test_locked_memory_is_locked_and_a_forbidden_lock_is_explained():
     assert unprivileged.returncode == 2, unprivileged.stderr
     assert "--lock-memory: not allowed" in unprivileged.stderr
     assert "needs root (CAP_IPC_LOCK)" in unprivileged.stderr
+
+
+def test_a_real_time_server_is_in_the_fifo_class_and_a_forbidden_one_is_explained():
+    probe = ("import os; from framework.cli import set_rt_priority; "
+             "print(set_rt_priority(7, 'probe'), os.sched_getscheduler(0) == os.SCHED_FIFO, "
+             "os.sched_getparam(0).sched_priority)")
+    fifo = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          timeout=60)
+    assert fifo.stdout.split() == ["True", "True", "7"], fifo.stderr
+    base = KICKOFF + ["server", "--vision", "udp://127.0.0.1:0", "--referee", "none",
+                      "--bind", "127.0.0.1", "--port", "0", "--duration", "0.3"]
+    unprivileged = subprocess.run(["setpriv", "--reuid", "65534", "--regid", "65534",
+                                   "--clear-groups", "--inh-caps=-all", "--bounding-set=-all",
+                                   *base, "--rt-priority", "10"], capture_output=True, text=True,
+                                  timeout=60)
+    assert unprivileged.returncode == 2, unprivileged.stderr
+    assert "--rt-priority 10: not allowed; the real-time class needs root" in unprivileged.stderr

@@ -231,7 +231,7 @@ async def _sample_cpu(samples: list, clock, period_s: float = 1.0) -> None:
 
 
 async def _realtime(duration_s: float, clients: int, nice: int = 0,
-                    lock_memory: bool = False) -> dict:
+                    lock_memory: bool = False, rt_priority: int | None = None) -> dict:
     core = ServerCore(ServerConfig(), start_time=time.monotonic())
     server = RealtimeServer(core, ("127.0.0.1", 0), vision=parse_udp_url("udp://127.0.0.1:0"))
     vision_port = server.vision_sock.getsockname()[1]
@@ -254,6 +254,14 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0,
             await load.wait()
             server.close()
             raise SystemExit(2)
+    if rt_priority:
+        # After the load was started: it stays an ordinary process.
+        from framework.cli import set_rt_priority
+        if not set_rt_priority(rt_priority, "kickoff bench server"):
+            load.kill()
+            await load.wait()
+            server.close()
+            raise SystemExit(2)
     samples: list = []
     sampler = asyncio.ensure_future(_sample_cpu(samples, server.clock))
     stats = await server.run(duration_s + 0.5)
@@ -263,7 +271,7 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0,
     server.close()
     report = json.loads(out.decode().strip().splitlines()[-1])
     return {"duration_s": duration_s, "clients": clients, "nice": nice,
-            "lock_memory": lock_memory, "cycles": stats.cycles,
+            "lock_memory": lock_memory, "rt_priority": rt_priority, "cycles": stats.cycles,
             "missed_cycles": stats.missed_cycles,
             "frames_from_vision": stats.frames_from_vision,
             "frames_from_timer": stats.frames_from_timer,
@@ -299,7 +307,7 @@ def run_server_bench(args) -> int:
         print(f"real time: {args.realtime:g} s with 10 client processes' worth of load ...",
               flush=True)
         results["realtime"] = rt = asyncio.run(_realtime(args.realtime, 10, args.nice,
-                                                         args.lock_memory))
+                                                         args.lock_memory, args.rt_priority))
         print(f"  {rt['cycles']} cycles, missed {rt['missed_cycles']}; frames from vision "
               f"{rt['frames_from_vision']}, from the timer {rt['frames_from_timer']}")
         if rt["vision_to_last_see"]:
