@@ -56,11 +56,15 @@ def physics_factor(seconds: float, seed: int, controller: str = "firmware",
     return seconds / (time.perf_counter() - started)
 
 
-def stack_factor(seconds: float, seed: int, controller: str = "firmware") -> tuple[float, int]:
+def stack_factor(seconds: float, seed: int, controller: str = "firmware"
+                 ) -> tuple[float, int, dict]:
     """Real-time factor of simulator + server + 10 client processes in lockstep.
 
     Returns:
-        (factor, late): ``late`` counts client answers that missed the server's budget.
+        (factor, late, split): ``late`` counts client answers that missed the server's budget;
+        ``split`` is the wall time per frame (ms) of the simulator's frame and of the server's
+        step (vision in, ``see`` out, waiting for the ten ``com``, radio out), which run one
+        after the other.
     """
     sim = Simulator(SimConfig(controller=controller), seed=seed)
     core = ServerCore(ServerConfig(field=sim.field), start_time=0.0)
@@ -75,10 +79,14 @@ def stack_factor(seconds: float, seed: int, controller: str = "firmware") -> tup
             match.run(30)  # warm-up: the tracker confirms every robot
             frames = round(seconds * FRAME_RATE_HZ)
             late_before = server.stats.late
+            in_sim_before = match.simulator_wall_s
             started = time.perf_counter()
             match.run(frames)
             elapsed = time.perf_counter() - started
-            return seconds / elapsed, server.stats.late - late_before
+            in_sim = match.simulator_wall_s - in_sim_before
+            split = {"simulator_ms": round(in_sim / frames * 1e3, 3),
+                     "server_and_clients_ms": round((elapsed - in_sim) / frames * 1e3, 3)}
+            return seconds / elapsed, server.stats.late - late_before, split
         finally:
             clients.terminate()
             clients.wait(timeout=10)
@@ -119,13 +127,17 @@ def run_sim_bench(args: argparse.Namespace) -> int:
               f"{args.seconds:g} s simulated ...")
         runs = [stack_factor(args.seconds, seed, args.controller)
                 for seed in range(args.repeats)]
-        stack = [factor for factor, _ in runs]
+        stack = [factor for factor, _, _ in runs]
         results["stack_factor_median"] = statistics.median(stack)
         results["stack_factors"] = stack
-        results["stack_late_answers"] = sum(late for _, late in runs)
+        results["stack_late_answers"] = sum(late for _, late, _ in runs)
+        split = {key: statistics.median(run[2][key] for run in runs) for key in runs[0][2]}
+        results["stack_split_ms"] = split
         print(f"  real-time factor median {statistics.median(stack):.1f}x "
               f"(runs: {', '.join(f'{f:.1f}' for f in stack)}; target 30x); "
               f"late answers {results['stack_late_answers']}")
+        print(f"  per frame, one after the other: the simulator {split['simulator_ms']:.3f} ms, "
+              f"the server and the clients {split['server_and_clients_ms']:.3f} ms")
     if args.profile:
         text = profile_top(min(args.seconds, 5.0), 0, args.controller)
         results["profile"] = text

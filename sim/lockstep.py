@@ -11,6 +11,8 @@ every client answers within the server's budget.
 
 from __future__ import annotations
 
+import time
+
 from framework.server.lockstep import LockstepServer
 from framework.world.state import Team
 from sim.simulator import FrameOutput, Simulator
@@ -28,6 +30,9 @@ class LockstepMatch:
         self.sim = sim
         self.server = server
         self._radio: list[tuple[Team, bytes]] = []
+        self.simulator_wall_s = 0.0
+        """Wall time spent in the simulator's frames so far (the rest of a step is the server's
+        and its clients'); ``kickoff bench sim`` reports the split."""
 
     def warm_up(self, frames: int = 30, budget_s: float = 10.0) -> FrameOutput:
         """Let the clients start up before the match clock runs: the first frame, served again.
@@ -51,7 +56,9 @@ class LockstepMatch:
 
     def step(self) -> FrameOutput:
         """Simulate one frame, serve it to the clients, collect their radio packets."""
+        started = time.perf_counter()
         out = self.sim.step(self._radio)
+        self.simulator_wall_s += time.perf_counter() - started
         radio = self.server.step(list(out.vision), [(packet, False) for packet in out.referee])
         self._radio = [(packet.team, packet.data) for packet in radio]
         return out

@@ -1,0 +1,27 @@
+"""``kickoff bench sim`` runs and its figures hang together (no speed is asserted: timings are
+measured by the benchmark, not by tests)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+
+def test_bench_sim_reports_every_figure_and_the_split_adds_up(tmp_path):
+    out = tmp_path / "bench.json"
+    result = subprocess.run([sys.executable, "-m", "framework.cli", "bench", "sim", "--seconds",
+                             "0.5", "--repeats", "1", "--json", str(out)],
+                            capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    figures = json.loads(out.read_text())
+    for key in ("physics_factor_median", "simulator_factor_median", "stack_factor_median"):
+        assert figures[key] > 0, key
+    assert figures["stack_late_answers"] == 0
+    split = figures["stack_split_ms"]
+    assert split["simulator_ms"] > 0 and split["server_and_clients_ms"] > 0
+    # The two parts are the whole frame: 1/60 s of simulated time over the factor.
+    frame_ms = 1000.0 / 60.0 / figures["stack_factor_median"]
+    total = split["simulator_ms"] + split["server_and_clients_ms"]
+    assert abs(total - frame_ms) < 0.02 * frame_ms
+    assert "the server and the clients" in result.stdout
