@@ -66,14 +66,21 @@ def _port(text: str) -> int:
     return int(text)
 
 
-def _niceness(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not -20 <= value <= 19:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a niceness (-20 to 19)")
-    return value
+def _whole_number(low: int, high: int, what: str):
+    """An argparse type: a whole number from ``low`` to ``high``, called ``what`` in errors."""
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+        if not low <= value <= high:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what} ({low} to {high})")
+        return value
+    return parse
+
+
+_niceness = _whole_number(-20, 19, "a niceness")
+_rt_priority = _whole_number(1, 99, "a real-time priority")
 
 
 def set_niceness(value: int, program: str) -> bool:
@@ -85,16 +92,6 @@ def set_niceness(value: int, program: str) -> bool:
               f"CAP_SYS_NICE). Run it with sudo, or leave --nice out.", file=sys.stderr)
         return False
     return True
-
-
-def _rt_priority(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
-    if not 1 <= value <= 99:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a real-time priority (1 to 99)")
-    return value
 
 
 def set_rt_priority(value: int, program: str) -> bool:
@@ -141,6 +138,33 @@ def lock_memory(program: str) -> bool:
               f"with sudo, or leave --lock-memory out.", file=sys.stderr)
         return False
     return True
+
+
+def claim_the_machine(program: str, nice: int = 0, rt_priority: int | None = None,
+                      lock: bool = False) -> bool:
+    """Apply ``--nice``, ``--lock-memory`` and ``--rt-priority`` to this process.
+
+    Returns False (after the message of the first one that is not allowed) if any fails.
+    """
+    return ((not nice or set_niceness(nice, program))
+            and (not lock or lock_memory(program))
+            and (not rt_priority or set_rt_priority(rt_priority, program)))
+
+
+def _add_priority_options(parser: argparse.ArgumentParser, subject: str) -> None:
+    """--nice, --rt-priority and --lock-memory, for ``subject`` (the process they change)."""
+    parser.add_argument("--nice", type=_niceness, default=0, metavar="N",
+                        help=f"run {subject} at this niceness, -20 (first in line for the CPU) "
+                             f"to 19; on a shared computer -20 keeps other programs from "
+                             f"delaying the 60 Hz cycle (below 0 needs root; default 0)")
+    parser.add_argument("--rt-priority", type=_rt_priority, default=None, metavar="P",
+                        help=f"run {subject} in the real-time class (SCHED_FIFO) at priority "
+                             f"1-99, ahead of every ordinary program whatever its niceness "
+                             f"(needs root)")
+    parser.add_argument("--lock-memory", action="store_true",
+                        help=f"keep the memory of {subject} in RAM (mlockall), so that nothing "
+                             f"it needs is paged out and read back in the middle of a cycle "
+                             f"(needs root)")
 
 
 def _udp_or_none(what: str):
@@ -210,17 +234,7 @@ def build_parser() -> argparse.ArgumentParser:
                         help="disconnect a client silent for S seconds (default 1.0)")
     server.add_argument("--duration", type=_positive, default=None, metavar="S",
                         help="stop after S seconds (default: run until Ctrl-C)")
-    server.add_argument("--nice", type=_niceness, default=0, metavar="N",
-                        help="run at this niceness, -20 (first in line for the CPU) to 19; on "
-                             "a shared computer -20 keeps other programs from delaying the 60 Hz "
-                             "cycle (below 0 needs root; default 0: unchanged)")
-    server.add_argument("--rt-priority", type=_rt_priority, default=None, metavar="P",
-                        help="run in the real-time class (SCHED_FIFO) at priority 1-99, ahead "
-                             "of every ordinary program whatever its niceness (needs root)")
-    server.add_argument("--lock-memory", action="store_true",
-                        help="keep the server's memory in RAM (mlockall), so that nothing it "
-                             "needs is paged out and read back in the middle of a cycle "
-                             "(needs root)")
+    _add_priority_options(server, "the server")
     from framework.gui.cli import add_gui_options
     add_gui_options(server, "the server (field, clients, manual control, connection log)")
     _add_logging(server)
@@ -241,15 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
                                    "(default 20; the target is stated for 600)")
     bench_server.add_argument("--fuzz", type=int, default=100_000, metavar="N",
                               help="malformed datagrams to fire at the core (default 100000)")
-    bench_server.add_argument("--nice", type=_niceness, default=0, metavar="N",
-                              help="run the real-time server (not its load) at this niceness, "
-                                   "-20..19 (below 0 needs root; default 0)")
-    bench_server.add_argument("--rt-priority", type=_rt_priority, default=None, metavar="P",
-                              help="run the real-time server in the SCHED_FIFO class at "
-                                   "priority 1-99 (needs root)")
-    bench_server.add_argument("--lock-memory", action="store_true",
-                              help="lock the real-time server's memory in RAM (mlockall; "
-                                   "needs root)")
+    _add_priority_options(bench_server, "the real-time server (not its load)")
     bench_server.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     _add_logging(bench_server, default="WARNING")
     for name in COMMAND_MODULES:
@@ -296,13 +302,7 @@ def run_server(args: argparse.Namespace) -> int:
     except OSError as error:
         print(f"kickoff server: {error}", file=sys.stderr)
         return 2
-    if args.nice and not set_niceness(args.nice, "kickoff server"):
-        server.close()
-        return 2
-    if args.lock_memory and not lock_memory("kickoff server"):
-        server.close()
-        return 2
-    if args.rt_priority and not set_rt_priority(args.rt_priority, "kickoff server"):
+    if not claim_the_machine("kickoff server", args.nice, args.rt_priority, args.lock_memory):
         server.close()
         return 2
     log.info("serving clients on udp://%s:%d; vision %s; referee %s; radio blue %s, yellow %s",

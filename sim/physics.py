@@ -851,16 +851,11 @@ class PhysicsWorld:
         body = self._robot_bodies[index]
         cx, cy = body.position
         px, py = min(max(cx, x0), x1), min(max(cy, y0), y1)  # the box's point nearest the centre
-        dx, dy = cx - px, cy - py
-        distance = math.hypot(dx, dy)
-        if distance < 1e-9:
-            return  # the centre inside the wall: only Chipmunk can push it out
-        nx, ny = dx / distance, dy / distance  # from the wall to the robot
-        angle = body.angle
-        if -(nx * math.cos(angle) + ny * math.sin(angle)) >= self._cos_front_half_angle:
-            return  # it meets the wall with its flat front or a front corner
-        radius = self._hull_radius
-        self._set_contact(arbiter, nx, ny, px, py, cx - radius * nx, cy - radius * ny)
+        normal = self._arc_normal(px, py, cx, cy, body.angle)
+        if normal is not None:  # from the wall to the robot
+            nx, ny = normal
+            radius = self._hull_radius
+            self._set_contact(arbiter, nx, ny, px, py, cx - radius * nx, cy - radius * ny)
 
     def _robot_robot_contact(self, arbiter: pymunk.Arbiter, index_a: int, index_b: int) -> None:
         """Robots ``index_a`` (shape a) and ``index_b`` (shape b): the circle's contact if
@@ -869,36 +864,38 @@ class PhysicsWorld:
         ax, ay = body_a.position
         bx, by = body_b.position
         angle_a, angle_b = body_a.angle, body_b.angle
-        ca, sa = math.cos(angle_a), math.sin(angle_a)
-        cb, sb = math.cos(angle_b), math.sin(angle_b)
-        cos_front = self._cos_front_half_angle
         radius = self._hull_radius
-        near = self._nearest_on_hull(ax, ay, ca, sa, bx, by)  # b as a circle against a's hull
-        if near is not None:
-            px, py = near
-            dx, dy = bx - px, by - py
-            distance = math.hypot(dx, dy)
-            if distance > 1e-9:
-                nx, ny = dx / distance, dy / distance  # from a to b
-                if -(nx * cb + ny * sb) < cos_front:  # b meets a with its arc
-                    self._set_contact(arbiter, nx, ny, px, py, bx - radius * nx,
-                                      by - radius * ny)
-                    return
-        near = self._nearest_on_hull(bx, by, cb, sb, ax, ay)  # a as a circle against b's hull
-        if near is not None:
-            px, py = near
-            dx, dy = px - ax, py - ay
-            distance = math.hypot(dx, dy)
-            if distance > 1e-9:
-                nx, ny = dx / distance, dy / distance  # from a to b
-                if nx * ca + ny * sa < cos_front:  # a meets b with its arc
-                    self._set_contact(arbiter, nx, ny, ax + radius * nx, ay + radius * ny,
-                                      px, py)
+        near = self._nearest_on_hull(ax, ay, angle_a, bx, by)  # b as a circle against a's hull
+        normal = None if near is None else self._arc_normal(*near, bx, by, angle_b)
+        if normal is not None:  # from a to b
+            nx, ny = normal
+            self._set_contact(arbiter, nx, ny, *near, bx - radius * nx, by - radius * ny)
+            return
+        near = self._nearest_on_hull(bx, by, angle_b, ax, ay)  # a as a circle against b's hull
+        normal = None if near is None else self._arc_normal(*near, ax, ay, angle_a)
+        if normal is not None:  # from b to a
+            ux, uy = normal
+            self._set_contact(arbiter, -ux, -uy, ax - radius * ux, ay - radius * uy, *near)
 
-    def _nearest_on_hull(self, cx: float, cy: float, c: float, s: float, qx: float,
+    def _arc_normal(self, px: float, py: float, cx: float, cy: float,
+                    angle: float) -> tuple[float, float] | None:
+        """The unit vector from the point p to the centre c of a robot heading ``angle``, if
+        the robot touches p with its arc; None if p lies in front of its flat front (within the
+        front's half angle of the heading) or at the centre itself."""
+        dx, dy = cx - px, cy - py
+        distance = math.hypot(dx, dy)
+        if distance < 1e-9:
+            return None  # the centre inside the other body: only Chipmunk can push it out
+        ux, uy = dx / distance, dy / distance
+        if -(ux * math.cos(angle) + uy * math.sin(angle)) >= self._cos_front_half_angle:
+            return None  # it touches with its flat front or a front corner
+        return ux, uy
+
+    def _nearest_on_hull(self, cx: float, cy: float, angle: float, qx: float,
                          qy: float) -> tuple[float, float] | None:
-        """The point of a robot's true hull (centre (cx, cy), heading (c, s)) nearest to the
+        """The point of a robot's true hull (centre (cx, cy), heading ``angle``) nearest to the
         point q outside it, or None if q is inside the hull."""
+        c, s = math.cos(angle), math.sin(angle)
         lx = c * (qx - cx) + s * (qy - cy)
         ly = c * (qy - cy) - s * (qx - cx)
         r = math.hypot(lx, ly)

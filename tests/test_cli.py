@@ -52,50 +52,51 @@ def test_the_server_runs_and_logs_json():
     assert all(line["logger"] == "kickoff.server" for line in lines)
 
 
+SHORT_SERVER = KICKOFF + ["server", "--vision", "udp://127.0.0.1:0", "--referee", "none",
+                          "--bind", "127.0.0.1", "--port", "0", "--duration", "0.3"]
+
+
+def _short_server_as_nobody(*options: str) -> subprocess.CompletedProcess:
+    """A 0.3 s server run as user nobody with no capabilities (setpriv), with ``options``."""
+    return subprocess.run(["setpriv", "--reuid", "65534", "--regid", "65534", "--clear-groups",
+                           "--inh-caps=-all", "--bounding-set=-all", *SHORT_SERVER, *options],
+                          capture_output=True, text=True, timeout=60)
+
+
+def _probe(code: str) -> str:
+    """What a fresh interpreter prints running ``code`` (so the test process is not changed)."""
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                            timeout=60)
+    assert result.returncode == 0, result.stderr
+    return result.stdout
+
+
 def test_a_nicer_server_runs_and_a_forbidden_niceness_is_explained():
     """Raising the niceness is always allowed; lowering it needs root (setpriority(2))."""
-    base = KICKOFF + ["server", "--vision", "udp://127.0.0.1:0", "--referee", "none",
-                      "--bind", "127.0.0.1", "--port", "0", "--duration", "0.3"]
-    assert subprocess.run(base + ["--nice", "5"], capture_output=True, timeout=60).returncode == 0
-    unprivileged = subprocess.run(["setpriv", "--reuid", "65534", "--regid", "65534",
-                                   "--clear-groups", "--inh-caps=-all", "--bounding-set=-all",
-                                   *base, "--nice", "-5"], capture_output=True, text=True,
-                                  timeout=60)
+    assert subprocess.run(SHORT_SERVER + ["--nice", "5"], capture_output=True,
+                          timeout=60).returncode == 0
+    unprivileged = _short_server_as_nobody("--nice", "-5")
     assert unprivileged.returncode == 2, unprivileged.stderr
     assert "--nice -5: not allowed; a niceness below 0 needs root" in unprivileged.stderr
 
 
 def test_locked_memory_is_locked_and_a_forbidden_lock_is_explained():
     """mlockall(2) needs CAP_IPC_LOCK (root) or a memlock limit above the process's size."""
-    probe = ("import sys; from framework.cli import lock_memory; ok = lock_memory('probe'); "
-             "print(ok, [l for l in open('/proc/self/status') if l.startswith('VmLck')][0])")
-    locked = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                            timeout=60)
-    assert locked.stdout.startswith("True"), locked.stderr
-    assert int(locked.stdout.split()[2]) > 1000  # kB: the interpreter and its libraries
-    base = KICKOFF + ["server", "--vision", "udp://127.0.0.1:0", "--referee", "none",
-                      "--bind", "127.0.0.1", "--port", "0", "--duration", "0.3"]
-    unprivileged = subprocess.run(["setpriv", "--reuid", "65534", "--regid", "65534",
-                                   "--clear-groups", "--inh-caps=-all", "--bounding-set=-all",
-                                   *base, "--lock-memory"], capture_output=True, text=True,
-                                  timeout=60)
+    locked = _probe("from framework.cli import lock_memory; ok = lock_memory('probe'); "
+                    "print(ok, [l for l in open('/proc/self/status') if l.startswith('VmLck')][0])")
+    assert locked.startswith("True")
+    assert int(locked.split()[2]) > 1000  # kB: the interpreter and its libraries
+    unprivileged = _short_server_as_nobody("--lock-memory")
     assert unprivileged.returncode == 2, unprivileged.stderr
     assert "--lock-memory: not allowed" in unprivileged.stderr
     assert "needs root (CAP_IPC_LOCK)" in unprivileged.stderr
 
 
 def test_a_real_time_server_is_in_the_fifo_class_and_a_forbidden_one_is_explained():
-    probe = ("import os; from framework.cli import set_rt_priority; "
-             "print(set_rt_priority(7, 'probe'), os.sched_getscheduler(0) == os.SCHED_FIFO, "
-             "os.sched_getparam(0).sched_priority)")
-    fifo = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                          timeout=60)
-    assert fifo.stdout.split() == ["True", "True", "7"], fifo.stderr
-    base = KICKOFF + ["server", "--vision", "udp://127.0.0.1:0", "--referee", "none",
-                      "--bind", "127.0.0.1", "--port", "0", "--duration", "0.3"]
-    unprivileged = subprocess.run(["setpriv", "--reuid", "65534", "--regid", "65534",
-                                   "--clear-groups", "--inh-caps=-all", "--bounding-set=-all",
-                                   *base, "--rt-priority", "10"], capture_output=True, text=True,
-                                  timeout=60)
+    fifo = _probe("import os; from framework.cli import set_rt_priority; "
+                  "print(set_rt_priority(7, 'probe'), os.sched_getscheduler(0) == os.SCHED_FIFO, "
+                  "os.sched_getparam(0).sched_priority)")
+    assert fifo.split() == ["True", "True", "7"]
+    unprivileged = _short_server_as_nobody("--rt-priority", "10")
     assert unprivileged.returncode == 2, unprivileged.stderr
     assert "--rt-priority 10: not allowed; the real-time class needs root" in unprivileged.stderr

@@ -239,29 +239,14 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0,
         sys.executable, "-m", "framework.server.loadgen", "--server-port",
         str(server.client_port), "--vision-port", str(vision_port), "--clients", str(clients),
         "--duration", str(duration_s), stdout=subprocess.PIPE)
-    if nice:
-        # Only this process (the server): the load stays at the niceness it was started with.
-        from framework.cli import set_niceness
-        if not set_niceness(nice, "kickoff bench server"):
-            load.kill()
-            await load.wait()
-            server.close()
-            raise SystemExit(2)
-    if lock_memory:
-        from framework.cli import lock_memory as lock
-        if not lock("kickoff bench server"):
-            load.kill()
-            await load.wait()
-            server.close()
-            raise SystemExit(2)
-    if rt_priority:
-        # After the load was started: it stays an ordinary process.
-        from framework.cli import set_rt_priority
-        if not set_rt_priority(rt_priority, "kickoff bench server"):
-            load.kill()
-            await load.wait()
-            server.close()
-            raise SystemExit(2)
+    # Only this process (the server), after the load was started: the load stays an ordinary
+    # process at the niceness it was started with.
+    from framework.cli import claim_the_machine
+    if not claim_the_machine("kickoff bench server", nice, rt_priority, lock_memory):
+        load.kill()
+        await load.wait()
+        server.close()
+        raise SystemExit(2)
     samples: list = []
     sampler = asyncio.ensure_future(_sample_cpu(samples, server.clock))
     stats = await server.run(duration_s + 0.5)

@@ -576,6 +576,20 @@ class WorldTracker:
                 track.steady = None
                 track.kf.predict()
 
+    def _steady_first(self, track: _Track, steady_update, measured, t_s: float) -> bool:
+        """Try a steady track's fixed-gain update (``steady_update(track, measured, t_s)``).
+
+        Returns True if it took the measurement. Otherwise the track is left ready for
+        filterpy's full update: predicted, and no longer steady.
+        """
+        if track.pending:
+            if steady_update(track, measured, t_s):
+                return True
+            self._leave_steady(track)
+        elif track.steady is not None:
+            track.steady = None  # a second frame at the same time: P is about to change
+        return False
+
     def _leave_steady(self, track: _Track) -> None:
         """Do the deferred prediction with filterpy (F and Q are this frame's); not steady now."""
         track.pending = False
@@ -624,14 +638,10 @@ class WorldTracker:
         if track is None:
             self._start_ball(candidates, t_s)
             return
+        if self._steady_first(track, self._steady_ball, candidates, t_s):
+            return
         kf = track.kf
         r = self._ball_var
-        if track.pending:
-            if self._steady_ball(track, candidates, t_s):
-                return
-            self._leave_steady(track)
-        elif track.steady is not None:
-            track.steady = None  # a second frame at the same time: P is about to change
         px, py = kf.x.item(0), kf.x.item(1)
         p = kf.P
         s00 = p.item(0) + r
@@ -745,13 +755,9 @@ class WorldTracker:
                                              cfg.reinit_frames)
                 self._check_confirm(track, cfg.robot_confirm_detections)
                 continue
+            if self._steady_first(track, self._steady_robot, detection, t_s):
+                continue
             kf = track.kf
-            if track.pending:
-                if self._steady_robot(track, detection, t_s):
-                    continue
-                self._leave_steady(track)
-            elif track.steady is not None:
-                track.steady = None  # a second frame at the same time: P is about to change
             px, py, pth = kf.x.item(0), kf.x.item(1), kf.x.item(2)
             p = kf.P
             s00 = p.item(0) + r

@@ -445,6 +445,20 @@ def test_a_robot_hitting_a_wall_with_its_round_part_bounces_straight_back(headin
     assert abs(omega) < 1e-6 and abs(vx) < 1e-6
 
 
+def test_a_flat_front_square_on_a_wall_keeps_the_small_known_spin():
+    """docs/physics.md, known deviations: front first at 2 m/s, Chipmunk's two contact points
+    90 mm apart leave 0.08 rad/s of spin and a restitution of 0.201 instead of 0.2."""
+    world = lone_world(UNDAMPED, "ssl2010")
+    outer_y = world.field.half_width_m + world.field.boundary_width_m
+    world.place_robot(0, 0, 0.0, outer_y - 0.2, math.pi / 2, 0.0, 2.0, 0.0)  # front first
+    for _ in range(100):
+        world.step(np.zeros((2, 4)))
+    vx, vy, omega = world.state().robot_velocity[0]
+    assert -vy / 2.0 == pytest.approx(0.201, abs=0.0005)
+    assert abs(omega) == pytest.approx(0.08, abs=0.005)
+    assert abs(vx) < 0.01
+
+
 def test_a_robot_hitting_a_wall_with_its_round_part_never_spins_at_any_heading():
     """40 random headings whose contact is on the arc. The polygon hull alone gave a median of
     1.0 rad/s and up to 2.3 rad/s of spin here; a circle gives none."""
