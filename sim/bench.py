@@ -23,18 +23,24 @@ import subprocess
 import sys
 import time
 
-from framework.radio.packet import encode_packet
-from framework.server.core import ServerConfig, ServerCore
-from framework.server.lockstep import LockstepServer
+from typing import TYPE_CHECKING
+
 from framework.world.state import RobotCommand, Team
-from sim.lockstep import LockstepMatch
-from sim.simulator import FRAME_RATE_HZ, SimConfig, Simulator
+
+if TYPE_CHECKING:
+    from sim.simulator import Simulator
+
+# The simulator, the server and the tracker (filterpy, scipy) are imported where they are used:
+# building the ``kickoff`` command line must stay cheap, since every robot's client process
+# (``kickoff client``) builds it too.
 
 BENCH_COMMAND = RobotCommand(speed_mps=0.8, direction_rad=0.6, omega_radps=1.0)
 """Every robot's constant command: moving and turning, so every equation does real work."""
 
 
-def _packets(sim: Simulator, sequence: int) -> list[tuple[Team, bytes]]:
+def _packets(sim: "Simulator", sequence: int) -> list[tuple[Team, bytes]]:
+    from framework.radio.packet import encode_packet
+
     return [(team, encode_packet(team, sequence, [BENCH_COMMAND] * sim.n_per_team))
             for team in (Team.BLUE, Team.YELLOW)]
 
@@ -46,6 +52,8 @@ def physics_factor(seconds: float, seed: int, controller: str = "firmware",
     Args:
         whole_frame: also produce every frame's vision and referee output (the whole simulator).
     """
+    from sim.simulator import FRAME_RATE_HZ, SimConfig, Simulator
+
     sim = Simulator(SimConfig(controller=controller), seed=seed)
     frames = round(seconds * FRAME_RATE_HZ)
     packets = [_packets(sim, sequence) for sequence in range(256)]  # encoded outside the clock
@@ -66,6 +74,11 @@ def stack_factor(seconds: float, seed: int, controller: str = "firmware"
         step (vision in, ``see`` out, waiting for the ten ``com``, radio out), which run one
         after the other.
     """
+    from framework.server.core import ServerConfig, ServerCore
+    from framework.server.lockstep import LockstepServer
+    from sim.lockstep import LockstepMatch
+    from sim.simulator import FRAME_RATE_HZ, SimConfig, Simulator
+
     sim = Simulator(SimConfig(controller=controller), seed=seed)
     core = ServerCore(ServerConfig(field=sim.field), start_time=0.0)
     with LockstepServer(core, budget_s=1.0) as server:

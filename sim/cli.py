@@ -31,10 +31,10 @@ def _non_negative(text: str) -> float:
 def register(commands, bench_targets) -> None:
     """Add ``kickoff sim`` and ``kickoff bench sim``."""
     from framework.cli import _positive, _udp_or_none, add_logging_options
-    from framework.server.endpoints import (DEFAULT_REFEREE_URL, DEFAULT_VISION_URL)
+    from framework.server.endpoints import (DEFAULT_REFEREE_URL, DEFAULT_SIM_RADIO_URL,
+                                            DEFAULT_VISION_URL)
     from framework.world.field import FIELD_NAMES
     from sim.bench import add_bench_parser
-    from sim.realtime import DEFAULT_SIM_RADIO_URL
 
     sim = commands.add_parser(
         "sim", help="run the simulator in real time (vision and referee out, radio in)",

@@ -12,6 +12,7 @@ every client answers within the server's budget.
 from __future__ import annotations
 
 import time
+from typing import Callable
 
 from framework.server.lockstep import LockstepServer
 from framework.world.state import Team
@@ -54,12 +55,18 @@ class LockstepMatch:
         self._radio = []
         return out
 
-    def step(self) -> FrameOutput:
-        """Simulate one frame, serve it to the clients, collect their radio packets."""
+    def step(self, while_waiting: Callable[[FrameOutput], None] | None = None) -> FrameOutput:
+        """Simulate one frame, serve it to the clients, collect their radio packets.
+
+        Args:
+            while_waiting: called with the frame's output while the clients decide (see
+                :meth:`LockstepServer.step`); it may read the simulator but not change it.
+        """
         started = time.perf_counter()
         out = self.sim.step(self._radio)
         self.simulator_wall_s += time.perf_counter() - started
-        radio = self.server.step(list(out.vision), [(packet, False) for packet in out.referee])
+        radio = self.server.step(list(out.vision), [(packet, False) for packet in out.referee],
+                                 None if while_waiting is None else lambda: while_waiting(out))
         self._radio = [(packet.team, packet.data) for packet in radio]
         return out
 

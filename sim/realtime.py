@@ -21,14 +21,11 @@ from typing import Callable
 
 from framework.protocol.errors import RadioDecodeError
 from framework.radio.packet import decode_packet
-from framework.server.endpoints import UdpUrl
+from framework.server.endpoints import DEFAULT_SIM_RADIO_URL, UdpUrl
 from sim.simulator import FRAME_RATE_HZ, FrameOutput, Simulator
 
 log = logging.getLogger("kickoff.sim")
 
-DEFAULT_SIM_RADIO_URL = "udp://127.0.0.1:10040"
-"""Where ``kickoff sim`` listens for the teams' radio packets unless told otherwise; point the
-server's ``--radio-blue`` and ``--radio-yellow`` here."""
 
 MAX_FRAMES_BEHIND = 30
 """If the adapter falls this many frames behind the wall clock (a suspended laptop, a debugger),

@@ -28,8 +28,8 @@ through the command it returns and ``say_pass``) and ``illegal output`` (not a v
 from __future__ import annotations
 
 import collections
-import contextlib
 import logging
+import _signal
 import signal
 import sys
 import threading
@@ -131,7 +131,7 @@ class TickBudgetExceeded(BaseException):
 
 
 _budget_armed = False
-"""True while a role's code runs under the CPU timer (set and cleared by ``_budget``)."""
+"""True while a role's code runs under the CPU timer (set and cleared by ``_StudentCode``)."""
 
 
 def _over_budget(signum, frame) -> None:
@@ -140,6 +140,38 @@ def _over_budget(signum, frame) -> None:
     # was stopped, is ignored.
     if _budget_armed:
         raise TickBudgetExceeded()
+
+
+class _StudentCode:
+    """The context a role's code runs in (``with brain._guard():``): watched for forbidden
+    events and, in the main thread, interrupted when it uses more CPU than the frame's budget.
+
+    A plain class rather than a generator context manager: it is entered twice a frame by every
+    client, and this costs a fraction of a generator's set-up.
+    """
+
+    __slots__ = ("brain",)
+
+    def __init__(self, brain: "RobotBrain") -> None:
+        self.brain = brain
+
+    def __enter__(self) -> None:
+        global _budget_armed
+        _Watch.running, _Watch.violation = True, None
+        budget = self.brain.tick_budget_s
+        if budget is None or threading.current_thread() is not threading.main_thread():
+            return
+        if _signal.getsignal(signal.SIGPROF) is not _over_budget:
+            signal.signal(signal.SIGPROF, _over_budget)
+        _budget_armed = True
+        signal.setitimer(signal.ITIMER_PROF, budget)
+
+    def __exit__(self, *exc_info: object) -> None:
+        global _budget_armed
+        if _budget_armed:
+            _budget_armed = False
+            signal.setitimer(signal.ITIMER_PROF, 0.0)
+        _Watch.running = False
 
 
 def _symbols(table: RoleTable) -> list[str]:
@@ -214,6 +246,7 @@ class RobotBrain:
         self._faults: collections.Counter[str] = collections.Counter()
         self._overruns: collections.Counter[str] = collections.Counter()  # in a row, by symbol
         self._resting_until: dict[str, int] = {}   # symbol -> frame it is asked again
+        self._student_code = _StudentCode(self)
         _watch_roles()
         self._last_announced: tuple | None = None
 
@@ -359,15 +392,9 @@ class RobotBrain:
                         "%s, seen %d time(s))", self.color.value, self.number,
                         type(role).__name__, what, detail, where, label, count)
 
-    @contextlib.contextmanager
-    def _guard(self):
+    def _guard(self) -> "_StudentCode":
         """Run the student's code: under the CPU budget, watched for forbidden events."""
-        _Watch.running, _Watch.violation = True, None
-        try:
-            with self._budget():
-                yield
-        finally:
-            _Watch.running = False
+        return self._student_code
 
     def _fault(self, role: Role, what: str, error: BaseException) -> None:
         """Log and count what the role's code raised (not a TickBudgetExceeded)."""
@@ -391,24 +418,6 @@ class RobotBrain:
             return False
         self._fault(role, what, RoleRuleViolation(_Watch.violation))
         return True
-
-    @contextlib.contextmanager
-    def _budget(self):
-        """Interrupt the student's code when it uses more CPU than the frame's budget."""
-        budget = self.tick_budget_s
-        if budget is None or threading.current_thread() is not threading.main_thread():
-            yield
-            return
-        global _budget_armed
-        if signal.getsignal(signal.SIGPROF) is not _over_budget:
-            signal.signal(signal.SIGPROF, _over_budget)
-        _budget_armed = True
-        signal.setitimer(signal.ITIMER_PROF, budget)
-        try:
-            yield
-        finally:
-            _budget_armed = False
-            signal.setitimer(signal.ITIMER_PROF, 0.0)
 
     def _over(self, role: Role, what: str) -> None:
         self.stats["role.over-budget"] += 1

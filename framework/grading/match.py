@@ -323,8 +323,7 @@ def _play_lockstep(config: MatchConfig, sim: Simulator, out: Path | None,
             report_every = round(10 * FRAME_RATE_HZ)
             frame = 1
             while frame < frames or _stage_open(sim):
-                step = match.step()
-                stats.frame(step)
+                step = match.step(while_waiting=stats.frame)
                 if observer is not None:
                     observer(sim, core, step)
                 frame += 1

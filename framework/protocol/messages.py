@@ -35,9 +35,11 @@ _NUMBER = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
 _INTEGER = re.compile(r"[+-]?\d+")
 _NUM = rb"([+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?)"
 _SEE_HEAD = re.compile(rb"\s*\(\s*see\s+" + _NUM + rb"\s+\(\s*RS\s+(\d{1,3})\s*\)")
-_SEE_OBJECT = re.compile(
-    rb"\s*\(\s*\(\s*(?:(b)|p\s+([by])\s+(\d{1,2}))\s*\)((?:\s+[-+.\deE]+){2,6})\s*\)")
-_SEE_END = re.compile(rb"\s*\)\s*")
+_SEE_CANONICAL = re.compile(
+    rb"\(see [-+.\deE]+ \(RS \d{1,3}\)(?: \(\((?:b|p [by] \d{1,2})\)(?: [-+.\deE]+){2,6}\))*\)")
+"""A ``see`` spaced exactly as :func:`encode_see` writes it (one space between items), which the
+fast reader takes; any other spacing is just as valid and goes to the general reader."""
+_SEE_CANONICAL_OBJECT = re.compile(rb" \(\((?:(b)|p ([by]) (\d{1,2}))\)((?: [-+.\deE]+){2,6})\)")
 _COM_FAST = re.compile(rb"\s*\(\s*com\s*\(\s*" + _NUM + rb"\s+" + _NUM + rb"\s+" + _NUM
                        + rb"(?:\s+([01])\s+(\d{1,2})\s+([0-3]))?\s*\)\s*\)\s*")
 
@@ -486,6 +488,14 @@ class Com(Message):
         return [Symbol("com"), [float(self.vel_mmps), float(self.dir_deg),
                                 float(self.omega_degps), *self.options]]
 
+    def encode(self) -> bytes:
+        """The datagram, written straight from the numbers (every client sends one a frame; a
+        test holds it to the general writer's ``to_sexp()``)."""
+        fmt = format_float
+        return (f"(com ({fmt(float(self.vel_mmps))} {fmt(float(self.dir_deg))} "
+                f"{fmt(float(self.omega_degps))} {fmt(self.kick_mode)} {fmt(self.kick_power)} "
+                f"{fmt(self.dribble_mode)}))").encode("ascii")
+
     @classmethod
     def decode_fast(cls, data: bytes) -> "Com | None":
         """Decode a well-formed ``com`` datagram without building a tree, or return None.
@@ -697,6 +707,21 @@ class SeenRobot:
 
 
 _TEAM_BY_LETTER = {team.letter: team for team in Team}
+_TEAM_BY_BYTE = {team.letter.encode(): team for team in Team}
+_BALL_FIELDS = ("x_mm", "y_mm", "vx_mmps", "vy_mmps")
+_ROBOT_FIELDS = ("team", "number", "x_mm", "y_mm", "dir_deg", "vx_mmps", "vy_mmps",
+                 "omega_degps")
+
+
+def _seen(cls: type, names: tuple[str, ...], values: list) -> object:
+    """A SeenBall or SeenRobot from its leading field values (the rest None), made without
+    the frozen dataclass's ``__init__`` (the fast ``see`` reader's one shortcut)."""
+    item = object.__new__(cls)
+    fields_ = item.__dict__
+    fields_.update(zip(names, values))
+    for name in names[len(values):]:
+        fields_[name] = None
+    return item
 
 
 @dataclass(frozen=True)
@@ -733,48 +758,46 @@ class See(Message):
 
     @classmethod
     def decode_fast(cls, data: bytes) -> "See | None":
-        """Decode a well-formed ``see`` datagram without building a tree, or return None.
+        """Decode a ``see`` datagram as the server writes it, without building a tree; or
+        return None.
 
-        Every client decodes one of these 60 times a second; anything unusual (including every
-        error) takes the general path, which gives the precise error message. The result is
-        the same as the general path's (a test holds the two together).
+        Every client decodes one of these 60 times a second. This reader takes only the
+        server's own spacing (:func:`encode_see`: one space between items); anything else,
+        including every error, takes the general path, which reads any spacing and gives the
+        precise error message. The result is the same as the general path's (a test holds the
+        two together). Two passes of the regular-expression engine do the reading (one checks
+        the whole datagram, one picks out every object's fields), and the objects are filled in
+        directly (:func:`_seen`).
         """
-        head = _SEE_HEAD.match(data)
-        if head is None:
+        if _SEE_CANONICAL.fullmatch(data) is None:
             return None
+        head = _SEE_HEAD.match(data)
         rs = int(head.group(2))
         if rs > 255:
             return None
-        position = head.end()
         ball = None
         robots = []
-        while True:
-            found = _SEE_OBJECT.match(data, position)
-            if found is None:
-                break
-            position = found.end()
-            # The pattern lets only digits, signs, points and exponents through, and on those
-            # characters float() accepts exactly what the general reader's number pattern does.
-            try:
-                values = list(map(float, found.group(4).split()))
-            except ValueError:
-                return None
-            if not all(map(math.isfinite, values)):
-                return None
-            if found.group(1):
-                if ball is not None or len(values) not in (2, 4):
-                    return None
-                ball = SeenBall(*values)
-            else:
-                number = int(found.group(3))
-                if not 1 <= number <= MAX_ROBOT_NUMBER or len(values) not in (3, 6):
-                    return None
-                robots.append(SeenRobot(_TEAM_BY_LETTER[found.group(2).decode()], number,
-                                        *values))
-        if _SEE_END.fullmatch(data, position) is None:
-            return None
+        # The patterns let only digits, signs, points and exponents through, and on those
+        # characters float() accepts exactly what the general reader's number pattern does.
         try:
             time_s = float(head.group(1))
+            for is_ball, letter, number, numbers in _SEE_CANONICAL_OBJECT.findall(data,
+                                                                                  head.end()):
+                values = [*map(float, numbers.split())]
+                # inf - inf and anything with a NaN sum to NaN, a huge finite sum to inf: each
+                # case goes to the general path, which decides
+                if not math.isfinite(sum(values)):
+                    return None
+                if is_ball:
+                    if ball is not None or len(values) not in (2, 4):
+                        return None
+                    ball = _seen(SeenBall, _BALL_FIELDS, values)
+                else:
+                    robot_number = int(number)
+                    if not 1 <= robot_number <= MAX_ROBOT_NUMBER or len(values) not in (3, 6):
+                        return None
+                    values[:0] = (_TEAM_BY_BYTE[letter], robot_number)
+                    robots.append(_seen(SeenRobot, _ROBOT_FIELDS, values))
         except ValueError:
             return None
         if not math.isfinite(time_s):

@@ -19,6 +19,9 @@ DEFAULT_VISION_URL = f"udp://{VISION_GROUP}:{SIMULATOR_VISION_PORT}"
 DEFAULT_REFEREE_URL = f"udp://{REFEREE_GROUP}:{REFEREE_PORT}"
 DEFAULT_LEGACY_REFEREE_URL = f"udp://{REFEREE_GROUP}:{LEGACY_REFEREE_PORT}"
 DEFAULT_CLIENT_PORT = 10700
+DEFAULT_SIM_RADIO_URL = "udp://127.0.0.1:10040"
+"""Where ``kickoff sim`` listens for the teams' radio packets unless told otherwise; point the
+server's ``--radio-blue`` and ``--radio-yellow`` here."""
 RECEIVE_BUFFER_BYTES = 1 << 20
 
 

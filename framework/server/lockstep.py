@@ -17,6 +17,7 @@ import selectors
 import socket
 import time
 from dataclasses import dataclass, field
+from typing import Callable
 
 from framework.server.core import RadioOut, Send, ServerCore
 from framework.world.state import STOP
@@ -115,13 +116,17 @@ class LockstepServer:
             self._drain()
         return True
 
-    def step(self, vision: list[bytes] = (), referee: list[tuple[bytes, bool]] = ()
-             ) -> list[RadioOut]:
+    def step(self, vision: list[bytes] = (), referee: list[tuple[bytes, bool]] = (),
+             while_waiting: Callable[[], None] | None = None) -> list[RadioOut]:
         """Advance one frame.
 
         Args:
             vision: SSL-Vision datagrams captured during this frame.
             referee: (datagram, is_legacy) pairs from the referee during this frame.
+            while_waiting: called once, after every client has its ``see`` and before the wait
+                for their answers: work that does not change this frame (a match's statistics)
+                then runs while the clients think, instead of after them. It is called every
+                frame, however fast the clients are, so the results do not depend on timing.
 
         Returns:
             The radio packets to deliver to the robots for this frame.
@@ -134,6 +139,8 @@ class LockstepServer:
             core.on_vision(data, now)
         self._drain()
         self._send(core.on_frame(now))
+        if while_waiting is not None:
+            while_waiting()
         started = time.monotonic()
         deadline = started + self.budget_s
         late = self._late_in_a_row

@@ -162,6 +162,13 @@ def test_the_fast_see_writer_matches_the_general_writer(see):
 
 @settings(max_examples=300)
 @given(s.coms)
+def test_the_fast_com_writer_matches_the_general_writer(com):
+    from framework.protocol.sexp import dumps
+    assert com.encode() == dumps(com.to_sexp()).encode()
+
+
+@settings(max_examples=300)
+@given(s.coms)
 def test_the_fast_com_reader_matches_the_general_reader(com):
     from framework.protocol.sexp import parse
     wire = com.encode()

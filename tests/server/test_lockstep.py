@@ -123,3 +123,36 @@ def test_a_client_that_stops_answering_stands_still_and_is_no_longer_waited_for(
     slots = decode_packet(b"".join(data for _, data in packets)[:32]).slots
     assert slots[1].command.speed_mps == 0.0           # the mute client's robot stands still
     assert slots[0].command.speed_mps > 0.0            # the other robot is driven
+
+
+def test_work_while_waiting_runs_once_a_frame_after_the_sees_are_out():
+    """``while_waiting`` is for work the clients' answers do not change (a match's statistics):
+    it must run exactly once every step, after every client has its see, before the answers
+    are in, and also when no client is connected."""
+    core = ServerCore(ServerConfig(), start_time=0.0)
+    scene = SyntheticScene(seed=4)
+    with LockstepServer(core, budget_s=0.05) as server:
+        calls = []
+        server.step(while_waiting=lambda: calls.append("no clients"))
+        assert calls == ["no clients"]
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # a client that never answers
+        sock.bind(("127.0.0.1", 0))
+        sock.setblocking(False)
+        sock.sendto(msg.Init(1, 1, Team.BLUE, "mute").encode(), ("127.0.0.1", server.port))
+        assert server.wait_for_clients(1, timeout_s=2.0)
+        sock.recv(65535)  # the init reply
+
+        import time
+
+        def look():
+            # the see of this frame is already waiting in the client's socket
+            calls.append(isinstance(msg.decode_server(sock.recv(65535)), msg.See))
+            ran_at.append(time.monotonic())
+
+        ran_at = []
+        for k in range(1, 6):
+            server.step(vision=scene.packets(k / 60), while_waiting=look)
+            # it ran before the 50 ms wait for the mute client's answer, not after it
+            assert time.monotonic() - ran_at[-1] >= 0.04
+        assert calls[1:] == [True] * 5 and len(ran_at) == 5
+        sock.close()
