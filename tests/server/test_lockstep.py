@@ -131,7 +131,7 @@ def test_work_while_waiting_runs_once_a_frame_after_the_sees_are_out():
     are in, and also when no client is connected."""
     core = ServerCore(ServerConfig(), start_time=0.0)
     scene = SyntheticScene(seed=4)
-    with LockstepServer(core, budget_s=0.05) as server:
+    with LockstepServer(core, budget_s=0.05, late_limit=100) as server:
         calls = []
         server.step(while_waiting=lambda: calls.append("no clients"))
         assert calls == ["no clients"]
