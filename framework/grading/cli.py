@@ -8,8 +8,9 @@ from pathlib import Path
 
 
 def register(commands, bench_targets) -> None:
-    """Add ``kickoff match``."""
+    """Add ``kickoff match`` and ``kickoff bench match``."""
     from framework.cli import _port, _positive, add_logging_options
+    from framework.grading.match_bench import add_bench_parser
 
     match = commands.add_parser(
         "match", help="play a match in the simulator through the whole stack",
@@ -49,6 +50,7 @@ def register(commands, bench_targets) -> None:
                        help="address the --view GUI listens on (default 127.0.0.1)")
     add_logging_options(match, default="WARNING")
     match.set_defaults(run=run_match)
+    add_bench_parser(bench_targets)
 
 
 def summary(result) -> str:

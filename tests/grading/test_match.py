@@ -74,3 +74,25 @@ def test_a_realtime_match_runs_at_wall_clock_speed(tmp_path):
     assert doc["frames"] == 90
     assert 0.7 < doc["realtime_factor"] < 1.3
     assert result.events and result.events[0]["kind"] == "match_start"
+
+
+def test_the_match_bench_accounts_for_every_process(tmp_path):
+    """``kickoff bench match`` reads the CPU of the match process and of all ten clients; its
+    total and its bound on the real-time factor follow from those figures."""
+    import subprocess
+
+    out = tmp_path / "bench.json"
+    run = subprocess.run([sys.executable, "-m", "framework.cli", "bench", "match", "--blue",
+                          "baseline", "--yellow", "baseline", "--duration", "4", "--json",
+                          str(out)], capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    assert "at most" in run.stdout and "set-up" in run.stdout
+    doc = json.loads(out.read_text())
+    per_frame = doc["cpu_ms_per_frame"]
+    assert set(per_frame) == {"match"} | {f"{c}-{n}" for c in ("blue", "yellow")
+                                          for n in range(1, 6)}
+    assert per_frame["match"] > 0 and doc["frames_measured"] == 4 * 60 * 4 // 5 - 4 * 60 // 5
+    assert math.isclose(doc["total_cpu_ms_per_frame"], sum(per_frame.values()))
+    assert math.isclose(doc["realtime_bound"],
+                        (1000 / 60) / (doc["total_cpu_ms_per_frame"] / doc["cores"]))
+    assert 0 < doc["realtime_factor"] and doc["setup_s"] > 0 and doc["late_answers"] == 0

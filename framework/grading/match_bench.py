@@ -1,0 +1,152 @@
+"""``kickoff bench match``: where the CPU of a whole match goes, process by process.
+
+A lockstep match (:func:`framework.grading.match.play_match`) runs ten client processes, and the
+match process runs the simulator, the server and the runner. Its real-time factor is bounded by
+the CPU all of them need per frame: with ``cores`` cores, a frame cannot take less than
+``total CPU / cores``. This bench plays a match and, over a window in the middle of it (after the
+start and the warm-up), reads every process's CPU time (user + system, ``/proc/PID/stat``) at
+its first and last frame. Reported, in ms of CPU per simulated frame: the match process, each
+client and the total; the bound that total puts on the real-time factor; the factor the match
+reached; and how long the set-up (starting the clients, connecting, warming up) took.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import statistics
+import time
+from pathlib import Path
+
+_CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+_CLIENT = re.compile(r"--color (\w+) --number (\d+)")
+
+
+def _cpu_s(pid: int) -> float | None:
+    """User + system CPU seconds of a process (None if it is gone)."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as handle:
+            fields = handle.read().rsplit(")", 1)[1].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS
+
+
+def _clients() -> dict[int, str]:
+    """This process's client children: pid -> ``blue-3``."""
+    found = {}
+    for task in Path(f"/proc/{os.getpid()}/task").iterdir():
+        try:
+            children = (task / "children").read_text().split()
+        except OSError:
+            continue
+        for pid in map(int, children):
+            try:
+                command = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
+            except OSError:
+                continue
+            match = _CLIENT.search(command)
+            if match is not None:
+                found[pid] = f"{match.group(1)}-{match.group(2)}"
+    return found
+
+
+class _Window:
+    """Reads every process's CPU at two frames of the match (an observer of ``play_match``)."""
+
+    def __init__(self, first: int, last: int) -> None:
+        self.first, self.last = first, last
+        self.frame = 0
+        self.names: dict[int, str] = {}
+        self.start: dict[int, float | None] = {}
+        self.cpu_s: dict[str, float] = {}
+        self.frames = 0
+
+    def __call__(self, sim, core, step) -> None:
+        self.frame += 1
+        if self.frame == self.first:
+            self.names = {os.getpid(): "match", **_clients()}
+            self.start = {pid: _cpu_s(pid) for pid in self.names}
+        elif self.frame == self.last:
+            for pid, name in self.names.items():
+                end, begin = _cpu_s(pid), self.start[pid]
+                if end is not None and begin is not None:
+                    self.cpu_s[name] = end - begin
+            self.frames = self.last - self.first
+
+
+def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
+                cores: int | None = None) -> dict:
+    """Play one match and measure it; returns the figures (ms of CPU per frame) and lines."""
+    from framework.grading.match import MatchConfig, play_match  # heavy: not at parser time
+    from sim.simulator import FRAME_RATE_HZ
+
+    frames = round(duration_s * FRAME_RATE_HZ)
+    window = _Window(first=max(1, frames // 5), last=max(2, frames * 4 // 5))
+    cores = cores or len(os.sched_getaffinity(0))
+    started = time.perf_counter()
+    result = play_match(MatchConfig(blue=blue, yellow=yellow, seed=seed, duration_s=duration_s),
+                        observer=window)
+    total_wall_s = time.perf_counter() - started
+    if not window.frames or "match" not in window.cpu_s:
+        raise RuntimeError("the match ended before the measuring window closed; give a longer "
+                           "--duration")
+    per_frame = {name: cpu / window.frames * 1e3 for name, cpu in sorted(window.cpu_s.items())}
+    clients = {name: ms for name, ms in per_frame.items() if name != "match"}
+    total = sum(per_frame.values())
+    by_team = {team: statistics.mean(ms for name, ms in clients.items()
+                                     if name.startswith(team))
+               for team in ("blue", "yellow") if any(n.startswith(team) for n in clients)}
+    bound = 1e3 / FRAME_RATE_HZ / (total / cores)  # frame period / shortest possible frame
+    figures = {
+        "blue": blue, "yellow": yellow, "seed": seed, "duration_s": duration_s,
+        "frames_measured": window.frames, "cores": cores,
+        "cpu_ms_per_frame": per_frame, "client_mean_ms": by_team,
+        "total_cpu_ms_per_frame": total, "realtime_bound": bound,
+        "realtime_factor": result.realtime_factor,
+        "setup_s": total_wall_s - result.wall_s, "late_answers": result.late_answers,
+    }
+    lines = [
+        f"match {blue} (blue) vs {yellow} (yellow), seed {seed}, {duration_s:g} s; CPU per "
+        f"frame over {window.frames} frames in the middle of the match:",
+        f"  match process (simulator, server, runner) {per_frame['match']:.3f} ms",
+        *(f"  each {team} client {ms:.3f} ms on average" for team, ms in by_team.items()),
+        f"  total {total:.3f} ms, so on {cores} core(s) at most {bound:.1f}x real time",
+        f"  reached {result.realtime_factor:.2f}x real time; set-up (start the "
+        f"{len(clients)} clients, connect, warm up) {figures['setup_s']:.1f} s",
+    ]
+    figures["lines"] = lines
+    return figures
+
+
+def run_match_bench(args: argparse.Namespace) -> int:
+    """Entry point of ``kickoff bench match``."""
+    figures = bench_match(args.blue, args.yellow, args.seed, args.duration)
+    print("\n".join(figures["lines"]))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as handle:
+            json.dump({k: v for k, v in figures.items() if k != "lines"}, handle, indent=2)
+    return 0
+
+
+def add_bench_parser(bench_targets) -> None:
+    """Add ``kickoff bench match``."""
+    from framework.cli import _positive, add_logging_options
+
+    bench = bench_targets.add_parser(
+        "match", help="CPU per frame of every process of a whole match, and its real-time factor",
+        description="Play a lockstep match and read every process's CPU time over its middle "
+                    "three fifths: the match process and each client, in ms per frame, and "
+                    "the real-time factor that total allows on this computer's cores.")
+    bench.add_argument("--blue", default="solutions", metavar="TEAM",
+                       help="the blue team (default solutions)")
+    bench.add_argument("--yellow", default="baseline", metavar="TEAM",
+                       help="the yellow team (default baseline)")
+    bench.add_argument("--seed", type=int, default=0, help="the match seed (default 0)")
+    bench.add_argument("--duration", type=_positive, default=30.0, metavar="S",
+                       help="playing time in simulated seconds (default 30)")
+    bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    add_logging_options(bench, default="WARNING")
+    bench.set_defaults(run=run_match_bench)
