@@ -771,10 +771,10 @@ class See(Message):
         """
         if _SEE_CANONICAL.fullmatch(data) is None:
             return None
-        head = _SEE_HEAD.match(data)
-        rs = int(head.group(2))
-        if rs > 255:
+        head = _SEE_HEAD.match(data)  # None if the time is not a number, e.g. "(see - (RS 1))"
+        if head is None or int(head.group(2)) > 255:
             return None
+        rs = int(head.group(2))
         ball = None
         robots = []
         # The patterns let only digits, signs, points and exponents through, and on those

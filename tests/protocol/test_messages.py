@@ -202,8 +202,21 @@ def test_the_fast_see_reader_matches_the_general_reader(see):
     b"(see 1 (RS 1) ((b) 1 2)) x",                   # trailing garbage
     b"(see 1 (RS 1) ((b) 1 -) )",                    # not a number
     b"(see 1 (RS 300))",                             # RS out of range
+    b"(see - (RS 1))",                               # the time is not a number
+    b"(see 1e (RS 1) ((b) 1 2))",                    # nor is this one
+    b"(see 1 (RS 1) ((b) 1.2.3 4))",                 # a coordinate is not a number
+    b"(see 1 (RS 1) ((p b 1) 1 2 3 4 5 e))",         # nor is this one
 ])
 def test_the_fast_see_reader_leaves_every_doubtful_datagram_to_the_general_reader(wire):
     assert msg.See.decode_fast(wire) is None
     with pytest.raises(InputError):
         msg.decode_server(wire)
+
+
+@pytest.mark.parametrize("wire", [b"(see 1 (RS 1) ((b) 1e308 1e308))",   # finite; sum overflows
+                                  b"(see  1 (RS 1) ((b) 1 2))",           # another spacing
+                                  b"( see 1 (RS 1)\n((p y 2) 1 2 3) )"])
+def test_what_the_fast_see_reader_leaves_the_general_reader_reads(wire):
+    from framework.protocol.sexp import parse
+    assert msg.See.decode_fast(wire) is None
+    assert msg.decode_server(wire) == msg.See.from_sexp(parse(wire))
