@@ -102,16 +102,20 @@ def test_a_real_time_server_is_in_the_fifo_class_and_a_forbidden_one_is_explaine
     assert "--rt-priority 10: not allowed; the real-time class needs root" in unprivileged.stderr
 
 
-def test_a_client_process_starts_without_the_simulator_server_or_tracker():
+@pytest.mark.parametrize("start, started", [
+    ("from framework.cli import build_parser; build_parser()", "framework.client.cli"),
+    ("import framework.grading.team_match", "framework.grading.sandbox"),
+])
+def test_a_client_process_starts_without_the_simulator_server_or_tracker(start, started):
     """Every robot is its own ``kickoff client`` process (ten a match), and each builds the
-    whole command line: building it must not import the simulator (pymunk), the tracker
-    (filterpy, and through it scipy) or the GUI and grading stacks, which a client never uses
-    and which took about 0.75 s of CPU per process to import."""
-    probe = ("import sys; from framework.cli import build_parser; build_parser(); "
-             "print(' '.join(sorted(sys.modules)))")
+    whole command line; a student's robot being graded has two more, the sandbox's launcher and
+    relay (``framework.grading.team_match``). None of them may import the simulator (pymunk),
+    the tracker (filterpy, and through it scipy) or the GUI and grading stacks, which they never
+    use and which took about 0.75 s of CPU per process to import."""
+    probe = f"import sys; {start}; print(' '.join(sorted(sys.modules)))"
     loaded = set(subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                                 check=True).stdout.split())
     packages = {name.split(".")[0] for name in loaded}
     assert not packages & {"pymunk", "filterpy", "scipy", "aiohttp", "nbgrader", "serial"}
     assert not loaded & {"sim.simulator", "framework.server.core", "framework.tracking"}
-    assert "framework.client.cli" in loaded  # the probe did build the command line
+    assert started in loaded  # the probe did what it says

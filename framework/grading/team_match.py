@@ -39,9 +39,13 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from typing import TYPE_CHECKING
+
 from framework.grading import sandbox
-from framework.grading.match import ClientCommand, kickoff_client_command
 from framework.world.state import Team
+
+if TYPE_CHECKING:
+    from framework.grading.match import ClientCommand
 
 STUDENT = "student"
 """The team name that stands for the student's sandboxed team in a MatchConfig."""
@@ -73,8 +77,12 @@ class SandboxedTeam:
     limits: sandbox.Limits = sandbox.Limits(cpu_s=120)
 
 
-def client_command(team: SandboxedTeam) -> ClientCommand:
+def client_command(team: SandboxedTeam) -> "ClientCommand":
     """A MatchConfig ``client_command``: the student's robots sandboxed, others as usual."""
+    # Imported here, in the match process: the launch and relay processes this module also
+    # runs as (two per sandboxed robot) do not need the simulator and the server it brings.
+    from framework.grading.match import kickoff_client_command
+
     def command(name: str, color: Team, number: int, port: int, seed: int) -> list[str]:
         if name != STUDENT:
             return kickoff_client_command(name, color, number, port, seed) + [
