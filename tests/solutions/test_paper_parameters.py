@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from solutions.inputs import require_point
+from solutions.inputs import require_point, require_points
 from solutions.paper_parameters import (PARAMETERS_FILE, danger_parameters, load_parameters,
                                         planning_parameters)
 
@@ -60,3 +60,8 @@ def test_points_are_checked():
         require_point("ball", (1.0,))
     with pytest.raises(ValueError, match="ball must be finite"):
         require_point("ball", (math.nan, 0.0))
+    assert require_points("obstacles", [[0, 1], (2.5, -3)]) == ((0.0, 1.0), (2.5, -3.0))
+    with pytest.raises(ValueError, match=r"obstacles\[2\] must be finite"):
+        require_points("obstacles", [(0, 0), (1, 1), (math.inf, 0), (2, 2)])
+    with pytest.raises(ValueError, match=r"obstacles\[1\] must be an \(x, y\) pair"):
+        require_points("obstacles", iter([(0, 0), "xy z"]))
