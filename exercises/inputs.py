@@ -35,4 +35,11 @@ def require_point(name: str, value: Any) -> Point:
 
 def require_points(name: str, values: Sequence[Any]) -> tuple[Point, ...]:
     """:func:`require_point` for every element of ``values``; the message names the index."""
-    return tuple(require_point(f"{name}[{k}]", v) for k, v in enumerate(values))
+    values = tuple(values)  # read twice if one is wrong, so not an iterator
+    try:
+        return tuple(require_point(name, value) for value in values)
+    except ValueError:
+        # Only now is it worth writing each element's name ("obstacles[3]"), for the message.
+        for index, value in enumerate(values):
+            require_point(f"{name}[{index}]", value)
+        raise
