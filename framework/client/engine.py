@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import collections
 import logging
-import _signal
 import signal
 import sys
 import threading
@@ -147,13 +146,16 @@ class _StudentCode:
     events and, in the main thread, interrupted when it uses more CPU than the frame's budget.
 
     A plain class rather than a generator context manager: it is entered twice a frame by every
-    client, and this costs a fraction of a generator's set-up.
+    client, and this costs a fraction of a generator's set-up. :meth:`leave` may be called
+    again after the context: a TickBudgetExceeded that arrives just as the role's code ends can
+    interrupt ``__exit__`` itself, and the callers then call :meth:`leave` once more.
     """
 
-    __slots__ = ("brain",)
+    __slots__ = ("brain", "armed")
 
     def __init__(self, brain: "RobotBrain") -> None:
         self.brain = brain
+        self.armed = False  # whether this context started the timer (not one in another thread)
 
     def __enter__(self) -> None:
         global _budget_armed
@@ -161,15 +163,23 @@ class _StudentCode:
         budget = self.brain.tick_budget_s
         if budget is None or threading.current_thread() is not threading.main_thread():
             return
-        if _signal.getsignal(signal.SIGPROF) is not _over_budget:
-            signal.signal(signal.SIGPROF, _over_budget)
-        _budget_armed = True
-        signal.setitimer(signal.ITIMER_PROF, budget)
+        try:
+            if signal.getsignal(signal.SIGPROF) is not _over_budget:
+                signal.signal(signal.SIGPROF, _over_budget)
+            self.armed = _budget_armed = True
+            signal.setitimer(signal.ITIMER_PROF, budget)
+        except BaseException:
+            self.leave()
+            raise
 
     def __exit__(self, *exc_info: object) -> None:
+        self.leave()
+
+    def leave(self) -> None:
+        """Stop the CPU timer if this context started it, and stop watching; safe to repeat."""
         global _budget_armed
-        if _budget_armed:
-            _budget_armed = False
+        if self.armed:
+            self.armed = _budget_armed = False
             signal.setitimer(signal.ITIMER_PROF, 0.0)
         _Watch.running = False
 
@@ -429,6 +439,7 @@ class RobotBrain:
             with self._guard():
                 getattr(role, hook)(*args)
         except TickBudgetExceeded:
+            self._student_code.leave()  # it may have interrupted the context's own exit
             self._over(role, hook)
         except (Exception, SystemExit, RoleRuleViolation) as error:
             self._fault(role, hook, error)
@@ -445,6 +456,7 @@ class RobotBrain:
             with self._guard():
                 command = role.tick(world)
         except TickBudgetExceeded:
+            self._student_code.leave()  # it may have interrupted the context's own exit
             self._over(role, "tick")
             self._overruns[symbol] += 1
             if self._overruns[symbol] >= OVERRUNS_BEFORE_REST:

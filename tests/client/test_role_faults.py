@@ -142,3 +142,46 @@ def test_a_role_module_calling_sys_exit_when_imported_is_a_broken_role_not_the_e
         com, _ = brain.on_see(FRAME)
     assert com.vel_mmps == 0.0 and brain.stats["role.broken"] == 1
     assert "SystemExit: 4" in caplog.text and "(fault: rule violation" in caplog.text
+
+
+def test_a_budget_signal_that_interrupts_the_guards_exit_leaves_nothing_armed(tmp_path,
+                                                                             monkeypatch):
+    """The CPU timer can fire just as the role returns, inside the guard's own exit: then the
+    guard must still be off afterwards, or the client's own sendto of its com would count as
+    the role's forbidden network use."""
+    import signal
+
+    from framework.client import engine
+
+    brain = brain_playing(team_of(tmp_path, "return Command(Vec2(1.0, 0.0))"))
+    real_exit = engine._StudentCode.__exit__
+
+    def interrupted_exit(self, *exc_info):
+        raise engine.TickBudgetExceeded()  # as the timer's handler would, before any cleanup
+
+    monkeypatch.setattr(engine._StudentCode, "__exit__", interrupted_exit)
+    com, _ = brain.on_see(FRAME)
+    monkeypatch.setattr(engine._StudentCode, "__exit__", real_exit)
+    # every guarded call of this frame (the hooks on entering the role, the tick) was "over"
+    assert com.vel_mmps == 0.0 and brain.stats["role.over-budget"] >= 1
+    assert engine._Watch.running is False and engine._budget_armed is False
+    assert signal.getitimer(signal.ITIMER_PROF) == (0.0, 0.0)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as a, \
+            socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as b:
+        b.bind(("127.0.0.1", 0))
+        a.sendto(b"ok", b.getsockname())                # not taken for the role's
+        assert b.recv(10) == b"ok"
+
+
+def test_a_brain_in_another_thread_leaves_the_main_threads_timer_alone(tmp_path):
+    import signal
+    import threading
+
+    team = team_of(tmp_path, "return Command(Vec2(1.0, 0.0))")
+    main, other = brain_playing(team), brain_playing(team)
+    with main._guard():
+        worker = threading.Thread(target=other.on_see, args=(FRAME,))
+        worker.start()
+        worker.join()
+        assert signal.getitimer(signal.ITIMER_PROF)[0] > 0.0   # still running for main's role
+    assert signal.getitimer(signal.ITIMER_PROF) == (0.0, 0.0)
