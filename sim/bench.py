@@ -22,7 +22,6 @@ import statistics
 import subprocess
 import sys
 import time
-
 from typing import TYPE_CHECKING
 
 from framework.world.state import RobotCommand, Team
@@ -38,7 +37,7 @@ BENCH_COMMAND = RobotCommand(speed_mps=0.8, direction_rad=0.6, omega_radps=1.0)
 """Every robot's constant command: moving and turning, so every equation does real work."""
 
 
-def _packets(sim: "Simulator", sequence: int) -> list[tuple[Team, bytes]]:
+def _packets(sim: Simulator, sequence: int) -> list[tuple[Team, bytes]]:
     from framework.radio.packet import encode_packet
 
     return [(team, encode_packet(team, sequence, [BENCH_COMMAND] * sim.n_per_team))

@@ -7,13 +7,16 @@ the CPU all of them need per frame: with ``cores`` cores, a frame cannot take le
 start and the warm-up), reads every process's CPU time (user + system, ``/proc/PID/stat``) at
 its first and last frame. Reported, in ms of CPU per simulated frame: the match process, each
 client and the total; the bound that total puts on the real-time factor; the factor the match
-reached; and how long the set-up (starting the clients, connecting, warming up) took.
+reached; and how long the rest of the run took: making the simulator, starting the clients,
+connecting, warming up and, at the end, stopping the clients (the bench writes no output
+folder).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import re
 import statistics
@@ -86,7 +89,7 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     frames = round(duration_s * FRAME_RATE_HZ)
     window = _Window(first=max(1, frames // 5), last=max(2, frames * 4 // 5))
     cores = cores or len(os.sched_getaffinity(0))
-    started = time.perf_counter()
+    started = time.perf_counter()  # the set-up: the simulator, the clients, connecting, warm-up
     result = play_match(MatchConfig(blue=blue, yellow=yellow, seed=seed, duration_s=duration_s),
                         observer=window)
     total_wall_s = time.perf_counter() - started
@@ -99,7 +102,8 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     by_team = {team: statistics.mean(ms for name, ms in clients.items()
                                      if name.startswith(team))
                for team in ("blue", "yellow") if any(n.startswith(team) for n in clients)}
-    bound = 1e3 / FRAME_RATE_HZ / (total / cores)  # frame period / shortest possible frame
+    # the frame period over the shortest frame the cores allow (none if too short to measure)
+    bound = 1e3 / FRAME_RATE_HZ / (total / cores) if total > 0 else math.inf
     figures = {
         "blue": blue, "yellow": yellow, "seed": seed, "duration_s": duration_s,
         "frames_measured": window.frames, "cores": cores,
@@ -114,8 +118,8 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
         f"  match process (simulator, server, runner) {per_frame['match']:.3f} ms",
         *(f"  each {team} client {ms:.3f} ms on average" for team, ms in by_team.items()),
         f"  total {total:.3f} ms, so on {cores} core(s) at most {bound:.1f}x real time",
-        f"  reached {result.realtime_factor:.2f}x real time; set-up (start the "
-        f"{len(clients)} clients, connect, warm up) {figures['setup_s']:.1f} s",
+        f"  reached {result.realtime_factor:.2f}x real time; set-up (make the simulator, start "
+        f"the {len(clients)} clients, connect, warm up) and close {figures['setup_s']:.1f} s",
     ]
     figures["lines"] = lines
     return figures

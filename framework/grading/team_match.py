@@ -38,7 +38,6 @@ import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-
 from typing import TYPE_CHECKING
 
 from framework.grading import sandbox
@@ -77,7 +76,7 @@ class SandboxedTeam:
     limits: sandbox.Limits = sandbox.Limits(cpu_s=120)
 
 
-def client_command(team: SandboxedTeam) -> "ClientCommand":
+def client_command(team: SandboxedTeam) -> ClientCommand:
     """A MatchConfig ``client_command``: the student's robots sandboxed, others as usual."""
     # Imported here, in the match process: the launch and relay processes this module also
     # runs as (two per sandboxed robot) do not need the simulator and the server it brings.

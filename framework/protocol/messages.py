@@ -18,8 +18,8 @@ from dataclasses import dataclass, fields
 from typing import ClassVar, Union
 
 from framework.protocol.errors import MessageError, SexpError
-from framework.protocol.sexp import (COMMA, Atom, Node, Quoted, SList, Symbol, dumps,
-                                     format_float, parse)
+from framework.protocol.sexp import (COMMA, MAX_TEXT_LENGTH, Atom, Node, Quoted, SList, Symbol,
+                                     dumps, format_float, parse)
 from framework.world.state import Team
 
 PROTOCOL_VERSIONS = (1, 2)
@@ -491,10 +491,12 @@ class Com(Message):
     def encode(self) -> bytes:
         """The datagram, written straight from the numbers (every client sends one a frame; a
         test holds it to the general writer's ``to_sexp()``)."""
+        km, kp, dm = self.options
+        if not type(km) is type(kp) is type(dm) is int:
+            return super().encode()  # a bool or a numpy integer: the general writer decides
         fmt = format_float
         return (f"(com ({fmt(float(self.vel_mmps))} {fmt(float(self.dir_deg))} "
-                f"{fmt(float(self.omega_degps))} {fmt(self.kick_mode)} {fmt(self.kick_power)} "
-                f"{fmt(self.dribble_mode)}))").encode("ascii")
+                f"{fmt(float(self.omega_degps))} {km} {kp} {dm}))").encode("ascii")
 
     @classmethod
     def decode_fast(cls, data: bytes) -> "Com | None":
@@ -503,7 +505,7 @@ class Com(Message):
         The server receives ten of these every frame; anything unusual (including every error)
         takes the general path, which gives the precise error message.
         """
-        match = _COM_FAST.fullmatch(data)
+        match = _COM_FAST.fullmatch(data) if len(data) <= MAX_TEXT_LENGTH else None
         if match is None:
             return None
         vel, direction, omega, km, kp, dm = match.groups()
@@ -715,7 +717,8 @@ _ROBOT_FIELDS = ("team", "number", "x_mm", "y_mm", "dir_deg", "vx_mmps", "vy_mmp
 
 def _seen(cls: type, names: tuple[str, ...], values: list) -> object:
     """A SeenBall or SeenRobot from its leading field values (the rest None), made without
-    the frozen dataclass's ``__init__`` (the fast ``see`` reader's one shortcut)."""
+    the frozen dataclass's ``__init__`` (the fast ``see`` reader's one shortcut). It fills the
+    instance's ``__dict__``, so those two classes must not use ``slots=True``."""
     item = object.__new__(cls)
     fields_ = item.__dict__
     fields_.update(zip(names, values))
@@ -765,12 +768,12 @@ class See(Message):
         server's own spacing (:func:`encode_see`: one space between items); anything else,
         including every error, takes the general path, which reads any spacing and gives the
         precise error message. The result is the same as the general path's (a test holds the
-        two together). Two passes of the regular-expression engine do the reading (one checks
-        the whole datagram, one picks out every object's fields), and the objects are filled in
-        directly (:func:`_seen`).
+        two together). The regular-expression engine does the reading: one pass checks the whole
+        datagram, one reads the head, one picks out every object's fields; the objects are then
+        filled in directly (:func:`_seen`).
         """
-        if _SEE_CANONICAL.fullmatch(data) is None:
-            return None
+        if len(data) > MAX_TEXT_LENGTH or _SEE_CANONICAL.fullmatch(data) is None:
+            return None  # (the general reader refuses a datagram that long)
         head = _SEE_HEAD.match(data)  # None if the time is not a number, e.g. "(see - (RS 1))"
         if head is None or int(head.group(2)) > 255:
             return None

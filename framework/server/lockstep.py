@@ -139,10 +139,10 @@ class LockstepServer:
             core.on_vision(data, now)
         self._drain()
         self._send(core.on_frame(now))
+        started = time.monotonic()  # the budget runs from the sees, whatever the runner does
+        deadline = started + self.budget_s
         if while_waiting is not None:
             while_waiting()
-        started = time.monotonic()
-        deadline = started + self.budget_s
         late = self._late_in_a_row
         limit = self.late_limit
         while not all(s.answered or late.get(s.session_id, 0) >= limit for s in core.sessions):

@@ -176,7 +176,8 @@ def test_the_fast_com_reader_matches_the_general_reader(com):
 
 
 @pytest.mark.parametrize("wire", [b"(com (1 2 3 1 16 0))", b"(com (1 2 3 1 2))", b"(com (-1 2 3))",
-                                  b"(com (1e999 0 0))", b"(com (1 2 3)) x"])
+                                  b"(com (1e999 0 0))", b"(com (1 2 3)) x",
+                                  b"(com (" + b"1" * 9000 + b" 2 3))"])  # longer than 8192
 def test_the_fast_com_reader_leaves_every_doubtful_datagram_to_the_general_reader(wire):
     assert msg.Com.decode_fast(wire) is None
     with pytest.raises(InputError):
@@ -206,6 +207,7 @@ def test_the_fast_see_reader_matches_the_general_reader(see):
     b"(see 1e (RS 1) ((b) 1 2))",                    # nor is this one
     b"(see 1 (RS 1) ((b) 1.2.3 4))",                 # a coordinate is not a number
     b"(see 1 (RS 1) ((p b 1) 1 2 3 4 5 e))",         # nor is this one
+    b"(see 1 (RS 1) ((b) " + b"1" * 9000 + b" 2))",  # longer than the 8192 any reader takes
 ])
 def test_the_fast_see_reader_leaves_every_doubtful_datagram_to_the_general_reader(wire):
     assert msg.See.decode_fast(wire) is None
@@ -213,10 +215,21 @@ def test_the_fast_see_reader_leaves_every_doubtful_datagram_to_the_general_reade
         msg.decode_server(wire)
 
 
-@pytest.mark.parametrize("wire", [b"(see 1 (RS 1) ((b) 1e308 1e308))",   # finite; sum overflows
-                                  b"(see  1 (RS 1) ((b) 1 2))",           # another spacing
-                                  b"( see 1 (RS 1)\n((p y 2) 1 2 3) )"])
-def test_what_the_fast_see_reader_leaves_the_general_reader_reads(wire):
-    from framework.protocol.sexp import parse
+@pytest.mark.parametrize("wire, see", [
+    (b"(see 1 (RS 1) ((b) 1e308 1e308))",                   # finite, but the sum overflows
+     msg.See(1.0, msg.SeenBall(1e308, 1e308), ())),
+    (b"(see  1 (RS 1) ((b) 1 2))",                          # another spacing
+     msg.See(1.0, msg.SeenBall(1.0, 2.0), ())),
+    (b"( see 1 (RS 1)\n((p y 2) 1 2 3) )",
+     msg.See(1.0, None, (msg.SeenRobot(Team.YELLOW, 2, 1.0, 2.0, 3.0),))),
+])
+def test_what_the_fast_see_reader_leaves_the_general_reader_reads(wire, see):
     assert msg.See.decode_fast(wire) is None
-    assert msg.decode_server(wire) == msg.See.from_sexp(parse(wire))
+    assert msg.decode_server(wire) == see
+
+
+def test_a_com_with_options_that_are_not_plain_integers_is_refused_as_the_general_writer_does():
+    import numpy as np
+    for odd in (True, np.int64(1)):
+        with pytest.raises(TypeError):
+            msg.Com(1.0, 2.0, 3.0, odd).encode()
