@@ -17,6 +17,7 @@ import argparse
 import cProfile
 import io
 import json
+import os
 import pstats
 import statistics
 import subprocess
@@ -115,10 +116,28 @@ def profile_top(seconds: float, seed: int, controller: str, rows: int = 12) -> s
     return out.getvalue()
 
 
+def one_core() -> int:
+    """Keep this process, and the processes it starts from now on, on one CPU; returns it.
+
+    The targets of ``kickoff bench sim`` are stated for one core, and on one core the figures
+    are also steadier: the load clients and the server then hand each frame over without
+    waking another CPU.
+    """
+    cpu = min(os.sched_getaffinity(0))
+    os.sched_setaffinity(0, {cpu})
+    return cpu
+
+
 def run_sim_bench(args: argparse.Namespace) -> int:
     """Entry point of ``kickoff bench sim``."""
     results: dict = {"seconds": args.seconds, "repeats": args.repeats,
                      "controller": args.controller}
+    if args.all_cores:
+        results["cpus"] = sorted(os.sched_getaffinity(0))
+        print(f"on all the CPUs this process may use: {results['cpus']}")
+    else:
+        results["cpus"] = [one_core()]
+        print(f"on one core (CPU {results['cpus'][0]}), the load clients too")
     print(f"physics + control law, 5 vs 5, {args.seconds:g} s simulated, "
           f"controller {args.controller} ...")
     physics = [physics_factor(args.seconds, seed, args.controller)
@@ -174,6 +193,9 @@ def add_bench_parser(targets) -> None:
                        help="the robots' control law: the numpy model or the C firmware")
     bench.add_argument("--no-stack", dest="stack", action="store_false",
                        help="skip the whole-stack figure")
+    bench.add_argument("--all-cores", action="store_true",
+                       help="let the simulator, the server and the load clients use every CPU "
+                            "(default: all on one core, as the targets are stated)")
     bench.add_argument("--profile", action="store_true",
                        help="also print what dominates the simulator's cost")
     bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")

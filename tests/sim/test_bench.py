@@ -25,3 +25,15 @@ def test_bench_sim_reports_every_figure_and_the_split_adds_up(tmp_path):
     total = split["simulator_ms"] + split["server_and_clients_ms"]
     assert abs(total - frame_ms) < 0.02 * frame_ms
     assert "the server and the clients" in result.stdout
+    assert len(figures["cpus"]) == 1 and "on one core" in result.stdout
+
+
+def test_the_bench_keeps_itself_and_what_it_starts_on_one_core():
+    probe = ("import os, subprocess, sys; from sim.bench import one_core; cpu = one_core(); "
+             "child = subprocess.run([sys.executable, '-c', 'import os; "
+             "print(sorted(os.sched_getaffinity(0)))'], capture_output=True, text=True); "
+             "print(cpu, sorted(os.sched_getaffinity(0)), child.stdout.strip())")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True).stdout.split(maxsplit=1)
+    cpu = int(out[0])
+    assert out[1].strip() == f"[{cpu}] [{cpu}]"
