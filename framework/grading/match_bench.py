@@ -125,19 +125,34 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     return figures
 
 
+MEDIAN_FIGURES = ("total_cpu_ms_per_frame", "realtime_bound", "realtime_factor", "setup_s")
+"""The figures ``--matches N`` reports the median of, over its N matches."""
+
+
 def run_match_bench(args: argparse.Namespace) -> int:
     """Entry point of ``kickoff bench match``."""
-    figures = bench_match(args.blue, args.yellow, args.seed, args.duration)
-    print("\n".join(figures["lines"]))
+    runs = []
+    for seed in range(args.seed, args.seed + args.matches):
+        figures = bench_match(args.blue, args.yellow, seed, args.duration)
+        print("\n".join(figures["lines"]))
+        runs.append({k: v for k, v in figures.items() if k != "lines"})
+    doc: dict = {"runs": runs}
+    if len(runs) > 1:
+        doc["median"] = {key: statistics.median(run[key] for run in runs)
+                         for key in MEDIAN_FIGURES}
+        print(f"median of {len(runs)} matches (seeds {args.seed}-{args.seed + len(runs) - 1}): "
+              f"total {doc['median']['total_cpu_ms_per_frame']:.3f} ms of CPU a frame, at most "
+              f"{doc['median']['realtime_bound']:.1f}x, reached "
+              f"{doc['median']['realtime_factor']:.2f}x real time")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:
-            json.dump({k: v for k, v in figures.items() if k != "lines"}, handle, indent=2)
+            json.dump(doc, handle, indent=2)
     return 0
 
 
 def add_bench_parser(bench_targets) -> None:
     """Add ``kickoff bench match``."""
-    from framework.cli import _positive, add_logging_options
+    from framework.cli import _positive, _whole_number, add_logging_options
 
     bench = bench_targets.add_parser(
         "match", help="CPU per frame of every process of a whole match, and its real-time factor",
@@ -151,6 +166,10 @@ def add_bench_parser(bench_targets) -> None:
     bench.add_argument("--seed", type=int, default=0, help="the match seed (default 0)")
     bench.add_argument("--duration", type=_positive, default=30.0, metavar="S",
                        help="playing time in simulated seconds (default 30)")
+    bench.add_argument("--matches", type=_whole_number(1, 1000, "a number of matches"),
+                       default=1, metavar="N",
+                       help="play N matches, seeds --seed, --seed + 1, ...; with more than one "
+                            "the medians are printed too (default 1)")
     bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     add_logging_options(bench, default="WARNING")
     bench.set_defaults(run=run_match_bench)

@@ -8,6 +8,8 @@ import sys
 import threading
 from pathlib import Path
 
+import pytest
+
 from framework.grading.match import MatchConfig, play_match
 from framework.protocol.logfile import LogReader, MessageType
 from framework.protocol.vision import decode_wrapper
@@ -83,11 +85,16 @@ def test_the_match_bench_accounts_for_every_process(tmp_path):
 
     out = tmp_path / "bench.json"
     run = subprocess.run([sys.executable, "-m", "framework.cli", "bench", "match", "--blue",
-                          "baseline", "--yellow", "baseline", "--duration", "4", "--json",
-                          str(out)], capture_output=True, text=True, timeout=300)
+                          "baseline", "--yellow", "baseline", "--duration", "4", "--matches",
+                          "2", "--json", str(out)], capture_output=True, text=True, timeout=300)
     assert run.returncode == 0, run.stderr
     assert "at most" in run.stdout and "set-up" in run.stdout
-    doc = json.loads(out.read_text())
+    assert "median of 2 matches (seeds 0-1)" in run.stdout
+    runs = json.loads(out.read_text())
+    assert [r["seed"] for r in runs["runs"]] == [0, 1]
+    assert runs["median"]["realtime_factor"] == pytest.approx(
+        sum(r["realtime_factor"] for r in runs["runs"]) / 2)  # the median of two: their mean
+    doc = runs["runs"][0]
     per_frame = doc["cpu_ms_per_frame"]
     assert set(per_frame) == {"match"} | {f"{c}-{n}" for c in ("blue", "yellow")
                                           for n in range(1, 6)}
