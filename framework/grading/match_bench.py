@@ -38,21 +38,22 @@ def _cpu_s(pid: int) -> float | None:
 
 
 def _clients() -> dict[int, str]:
-    """This process's client children: pid -> ``blue-3``."""
+    """This process's client children: pid -> ``blue-3`` (found by their parent in /proc)."""
+    me = os.getpid()
     found = {}
-    for task in Path(f"/proc/{os.getpid()}/task").iterdir():
-        try:
-            children = (task / "children").read_text().split()
-        except OSError:
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
             continue
-        for pid in map(int, children):
-            try:
-                command = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode()
-            except OSError:
+        try:
+            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
+            if parent != me:
                 continue
-            match = _CLIENT.search(command)
-            if match is not None:
-                found[pid] = f"{match.group(1)}-{match.group(2)}"
+            command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except (OSError, ValueError, IndexError):
+            continue  # gone meanwhile, or not readable
+        match = _CLIENT.search(command)
+        if match is not None:
+            found[int(entry.name)] = f"{match.group(1)}-{match.group(2)}"
     return found
 
 
@@ -96,6 +97,9 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     if not window.frames or "match" not in window.cpu_s:
         raise RuntimeError("the match ended before the measuring window closed; give a longer "
                            "--duration")
+    if len(window.cpu_s) == 1:
+        raise RuntimeError("no client process was found among this process's children in "
+                           "/proc, so their CPU cannot be read")
     per_frame = {name: cpu / window.frames * 1e3 for name, cpu in sorted(window.cpu_s.items())}
     clients = {name: ms for name, ms in per_frame.items() if name != "match"}
     total = sum(per_frame.values())
