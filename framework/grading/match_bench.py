@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 import re
 import statistics
@@ -106,8 +105,8 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     by_team = {team: statistics.mean(ms for name, ms in clients.items()
                                      if name.startswith(team))
                for team in ("blue", "yellow") if any(n.startswith(team) for n in clients)}
-    # the frame period over the shortest frame the cores allow (none if too short to measure)
-    bound = 1e3 / FRAME_RATE_HZ / (total / cores) if total > 0 else math.inf
+    # the frame period over the shortest frame the cores allow (None if too short to measure)
+    bound = 1e3 / FRAME_RATE_HZ / (total / cores) if total > 0 else None
     figures = {
         "blue": blue, "yellow": yellow, "seed": seed, "duration_s": duration_s,
         "frames_measured": window.frames, "cores": cores,
@@ -121,7 +120,8 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
         f"frame over {window.frames} frames in the middle of the match:",
         f"  match process (simulator, server, runner) {per_frame['match']:.3f} ms",
         *(f"  each {team} client {ms:.3f} ms on average" for team, ms in by_team.items()),
-        f"  total {total:.3f} ms, so on {cores} core(s) at most {bound:.1f}x real time",
+        f"  total {total:.3f} ms, so on {cores} core(s) at most "
+        + (f"{bound:.1f}x real time" if bound is not None else "(too short to measure)"),
         f"  reached {result.realtime_factor:.2f}x real time; set-up (make the simulator, start "
         f"the {len(clients)} clients, connect, warm up) and close {figures['setup_s']:.1f} s",
     ]
@@ -142,12 +142,16 @@ def run_match_bench(args: argparse.Namespace) -> int:
         runs.append({k: v for k, v in figures.items() if k != "lines"})
     doc: dict = {"runs": runs}
     if len(runs) > 1:
-        doc["median"] = {key: statistics.median(run[key] for run in runs)
-                         for key in MEDIAN_FIGURES}
+        measured = {key: [run[key] for run in runs if run[key] is not None]
+                    for key in MEDIAN_FIGURES}
+        doc["median"] = {key: statistics.median(values) if values else None
+                         for key, values in measured.items()}
+        median = doc["median"]
+        bound = "unmeasured" if median["realtime_bound"] is None else \
+            f"{median['realtime_bound']:.1f}x"
         print(f"median of {len(runs)} matches (seeds {args.seed}-{args.seed + len(runs) - 1}): "
-              f"total {doc['median']['total_cpu_ms_per_frame']:.3f} ms of CPU a frame, at most "
-              f"{doc['median']['realtime_bound']:.1f}x, reached "
-              f"{doc['median']['realtime_factor']:.2f}x real time")
+              f"total {median['total_cpu_ms_per_frame']:.3f} ms of CPU a frame, at most "
+              f"{bound}, reached {median['realtime_factor']:.2f}x real time")
     if args.json:
         with open(args.json, "w", encoding="utf-8") as handle:
             json.dump(doc, handle, indent=2)
