@@ -28,28 +28,28 @@ _CLIENT = re.compile(r"--color (\w+) --number (\d+)")
 
 def _cpu_s(pid: int) -> float | None:
     """User + system CPU seconds of a process (None if it is gone)."""
-    try:
-        with open(f"/proc/{pid}/stat", encoding="ascii") as handle:
-            fields = handle.read().rsplit(")", 1)[1].split()
-    except OSError:
-        return None
-    return (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS
+    from framework.server.bench import proc_stat_fields
+
+    fields = proc_stat_fields(f"/proc/{pid}/stat")
+    return None if fields is None else (int(fields[11]) + int(fields[12])) / _CLOCK_TICKS
 
 
 def _clients() -> dict[int, str]:
     """This process's client children: pid -> ``blue-3`` (found by their parent in /proc)."""
-    me = os.getpid()
+    from framework.server.bench import proc_stat_fields
+
+    me = str(os.getpid())
     found = {}
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
             continue
+        fields = proc_stat_fields(str(entry / "stat"))
+        if fields is None or fields[1] != me:  # field 4, the parent
+            continue
         try:
-            parent = int((entry / "stat").read_text().rsplit(")", 1)[1].split()[1])
-            if parent != me:
-                continue
             command = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
-        except (OSError, ValueError, IndexError):
-            continue  # gone meanwhile, or not readable
+        except OSError:
+            continue  # gone meanwhile
         match = _CLIENT.search(command)
         if match is not None:
             found[int(entry.name)] = f"{match.group(1)}-{match.group(2)}"

@@ -158,6 +158,22 @@ def read_run_queue_wait(path: str = "/proc/self/schedstat") -> float | None:
         return None
 
 
+def proc_stat_fields(path: str = "/proc/self/stat") -> list[str] | None:
+    """The fields of a ``/proc/PID/stat`` file from field 3 (the state) on; None if the file is
+    missing or unreadable (the process has ended, say).
+
+    Field 2, the command name in parentheses, may itself hold spaces or parentheses, so the
+    fields start after the last ``)``.
+    """
+    try:
+        with open(path, encoding="ascii", errors="replace") as handle:
+            text = handle.read()
+    except OSError:
+        return None
+    end = text.rfind(")")
+    return text[end + 1:].split() if end >= 0 else None
+
+
 def read_major_faults(path: str = "/proc/self/stat") -> int | None:
     """Major page faults of this process so far (``majflt``, field 12 of ``/proc/PID/stat``).
 
@@ -165,12 +181,10 @@ def read_major_faults(path: str = "/proc/self/stat") -> int | None:
     been paged out, and had to be read back from disk): the process sleeps meanwhile, which is
     neither steal time nor waiting for a CPU. None if the file is missing or unreadable.
     """
+    fields = proc_stat_fields(path)
     try:
-        with open(path, encoding="ascii") as handle:
-            text = handle.read()
-        # Field 2, the command name in parentheses, may itself hold spaces or parentheses.
-        return int(text[text.rindex(")") + 1:].split()[9])
-    except (OSError, IndexError, ValueError):
+        return int(fields[9]) if fields is not None else None
+    except (IndexError, ValueError):
         return None
 
 
