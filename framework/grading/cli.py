@@ -18,14 +18,7 @@ def register(commands, bench_targets) -> None:
                     "one client process per robot, and the automatic referee runs the game. "
                     "Lockstep by default (as fast as the computer allows, reproducible from "
                     "the seed). Writes DIR/result.json and DIR/match.log.")
-    match.add_argument("--blue", default="solutions", metavar="TEAM",
-                       help="the blue team: a folder, or solutions, exercises, baseline "
-                            "(default solutions)")
-    match.add_argument("--yellow", default="baseline", metavar="TEAM",
-                       help="the yellow team (default baseline)")
-    match.add_argument("--seed", type=int, default=0, help="the match seed (default 0)")
-    match.add_argument("--duration", type=_positive, default=60.0, metavar="S",
-                       help="playing time in simulated seconds, two halves (default 60)")
+    add_match_options(match, duration_s=60.0)
     match.add_argument("--realtime", action="store_true",
                        help="run at wall-clock speed instead of lockstep")
     match.add_argument("--budget", type=_positive, default=2.0, metavar="S",
@@ -51,6 +44,22 @@ def register(commands, bench_targets) -> None:
     add_logging_options(match, default="WARNING")
     match.set_defaults(run=run_match)
     add_bench_parser(bench_targets)
+
+
+def add_match_options(parser: argparse.ArgumentParser, duration_s: float) -> None:
+    """``--blue``, ``--yellow``, ``--seed`` and ``--duration``: which match to play (``kickoff
+    match`` and ``kickoff bench match``)."""
+    from framework.cli import _positive
+
+    parser.add_argument("--blue", default="solutions", metavar="TEAM",
+                        help="the blue team: a folder, or solutions, exercises, baseline "
+                             "(default solutions)")
+    parser.add_argument("--yellow", default="baseline", metavar="TEAM",
+                        help="the yellow team (default baseline)")
+    parser.add_argument("--seed", type=int, default=0, help="the match seed (default 0)")
+    parser.add_argument("--duration", type=_positive, default=duration_s, metavar="S",
+                        help=f"playing time in simulated seconds, two halves "
+                             f"(default {duration_s:g})")
 
 
 def summary(result) -> str:

@@ -160,20 +160,15 @@ def run_match_bench(args: argparse.Namespace) -> int:
 
 def add_bench_parser(bench_targets) -> None:
     """Add ``kickoff bench match``."""
-    from framework.cli import _positive, _whole_number, add_logging_options
+    from framework.cli import _whole_number, add_logging_options
+    from framework.grading.cli import add_match_options
 
     bench = bench_targets.add_parser(
         "match", help="CPU per frame of every process of a whole match, and its real-time factor",
         description="Play a lockstep match and read every process's CPU time over its middle "
                     "three fifths: the match process and each client, in ms per frame, and "
                     "the real-time factor that total allows on this computer's cores.")
-    bench.add_argument("--blue", default="solutions", metavar="TEAM",
-                       help="the blue team (default solutions)")
-    bench.add_argument("--yellow", default="baseline", metavar="TEAM",
-                       help="the yellow team (default baseline)")
-    bench.add_argument("--seed", type=int, default=0, help="the match seed (default 0)")
-    bench.add_argument("--duration", type=_positive, default=30.0, metavar="S",
-                       help="playing time in simulated seconds (default 30)")
+    add_match_options(bench, duration_s=30.0)
     bench.add_argument("--matches", type=_whole_number(1, 1000, "a number of matches"),
                        default=1, metavar="N",
                        help="play N matches, seeds --seed, --seed + 1, ...; with more than one "
