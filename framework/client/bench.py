@@ -39,12 +39,12 @@ def synthetic_datagrams(frames: int, field=None) -> list[tuple[float, bytes]]:
         velocity = (0.0, 0.0) if previous is None else ((bx - previous[0]) / FRAME_S,
                                                         (by - previous[1]) / FRAME_S)
         previous = (bx, by)
-        # rounded as the server rounds its see (0.1 mm, 0.01 degree), so the datagrams are
-        # as long as the real ones
-        ball = (round(bx * 1000, 1), round(by * 1000, 1), round(velocity[0] * 1000, 1),
-                round(velocity[1] * 1000, 1))
-        seen = [(team.letter, robot_id + 1, round(x * 1000, 1), round(y * 1000, 1),
-                 round(math.degrees(heading), 2), 0.0, 0.0, 0.0)
+        # rounded as the server rounds its see, so the datagrams are as long as the real ones
+        mm, deg = msg.SEE_MM_DECIMALS, msg.SEE_DEGREE_DECIMALS
+        ball = (round(bx * 1000, mm), round(by * 1000, mm), round(velocity[0] * 1000, mm),
+                round(velocity[1] * 1000, mm))
+        seen = [(team.letter, robot_id + 1, round(x * 1000, mm), round(y * 1000, mm),
+                 round(math.degrees(heading), deg), 0.0, 0.0, 0.0)
                 for team, robot_id, x, y, heading in robots]
         out.append((t, msg.encode_see(round(t, 3), ball, seen)))
     return out

@@ -710,9 +710,8 @@ class SeenRobot:
 
 _TEAM_BY_LETTER = {team.letter: team for team in Team}
 _TEAM_BY_BYTE = {team.letter.encode(): team for team in Team}
-_BALL_FIELDS = ("x_mm", "y_mm", "vx_mmps", "vy_mmps")
-_ROBOT_FIELDS = ("team", "number", "x_mm", "y_mm", "dir_deg", "vx_mmps", "vy_mmps",
-                 "omega_degps")
+_BALL_FIELDS = tuple(item.name for item in fields(SeenBall))
+_ROBOT_FIELDS = tuple(item.name for item in fields(SeenRobot))
 
 
 def _seen(cls: type, names: tuple[str, ...], values: list) -> object:
@@ -775,9 +774,9 @@ class See(Message):
         if len(data) > MAX_TEXT_LENGTH or _SEE_CANONICAL.fullmatch(data) is None:
             return None  # (the general reader refuses a datagram that long)
         head = _SEE_HEAD.match(data)  # None if the time is not a number, e.g. "(see - (RS 1))"
-        if head is None or int(head.group(2)) > 255:
+        rs = int(head.group(2)) if head is not None else 256
+        if rs > 255:
             return None
-        rs = int(head.group(2))
         ball = None
         robots = []
         # The patterns let only digits, signs, points and exponents through, and on those
@@ -845,6 +844,12 @@ class See(Message):
             else:
                 raise _fail(label, "an object's label must be (b) or (p Color RoboNum)")
         return cls(time_s, ball, tuple(robots), rs)
+
+
+SEE_MM_DECIMALS = 1
+"""Decimals the server keeps of every length (mm) and speed (mm/s) in a ``see``: 0.1 mm."""
+SEE_DEGREE_DECIMALS = 2
+"""Decimals it keeps of every heading (degrees) and turn rate (degrees/s): 0.01 degree."""
 
 
 def encode_see(time_s: float, ball: tuple | None, robots, rs: int = 1) -> bytes:
@@ -1036,6 +1041,6 @@ def decode_server(data: str | bytes | SList) -> ServerMessage:
 __all__ = [
     "Bye", "CLIENT_MESSAGES", "Com", "Draw", "Error", "Geometry", "Hear", "INNER_MESSAGES", "Init",
     "InitReply", "Message", "MessageError", "Pass", "REFEREE_ID", "RefereeBox", "RefereeState",
-    "Role", "SERVER_MESSAGES", "Say", "See", "SeenBall", "SeenRobot", "SexpError",
-    "VERSION_2_ONLY", "decode_client", "decode_server",
+    "Role", "SEE_DEGREE_DECIMALS", "SEE_MM_DECIMALS", "SERVER_MESSAGES", "Say", "See",
+    "SeenBall", "SeenRobot", "SexpError", "VERSION_2_ONLY", "decode_client", "decode_server",
 ]

@@ -166,12 +166,13 @@ class ServerCore:
     def _see(self, time_s: float, with_velocity: bool) -> bytes:
         """The ``see`` datagram (global frame, mm, degrees) for a protocol version."""
         world = self.world
+        mm, deg = msg.SEE_MM_DECIMALS, msg.SEE_DEGREE_DECIMALS
         ball = None
         if world.ball is not None:
             b = world.ball
-            ball = (_round(b.x_m * 1000, 1), _round(b.y_m * 1000, 1))
+            ball = (_round(b.x_m * 1000, mm), _round(b.y_m * 1000, mm))
             if with_velocity:
-                ball += (_round(b.vx_mps * 1000, 1), _round(b.vy_mps * 1000, 1))
+                ball += (_round(b.vx_mps * 1000, mm), _round(b.vy_mps * 1000, mm))
         robots = []
         base = self.config.vision_id_base
         limit = self.config.field.robots_per_team
@@ -179,11 +180,11 @@ class ServerCore:
             number = robot.robot_id - base + 1
             if not 1 <= number <= limit:
                 continue  # a pattern id no RoboNum maps to: not one of the two teams' robots
-            values = (robot.team.letter, number, _round(robot.x_m * 1000, 1),
-                      _round(robot.y_m * 1000, 1), _round(math.degrees(robot.heading_rad), 2))
+            values = (robot.team.letter, number, _round(robot.x_m * 1000, mm),
+                      _round(robot.y_m * 1000, mm), _round(math.degrees(robot.heading_rad), deg))
             if with_velocity:
-                values += (_round(robot.vx_mps * 1000, 1), _round(robot.vy_mps * 1000, 1),
-                           _round(math.degrees(robot.omega_radps), 2))
+                values += (_round(robot.vx_mps * 1000, mm), _round(robot.vy_mps * 1000, mm),
+                           _round(math.degrees(robot.omega_radps), deg))
             robots.append(values)
         return msg.encode_see(time_s, ball, robots)
 
