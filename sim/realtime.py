@@ -21,7 +21,7 @@ from typing import Callable
 
 from framework.protocol.errors import RadioDecodeError
 from framework.radio.packet import decode_packet
-from framework.server.endpoints import DEFAULT_SIM_RADIO_URL, UdpUrl
+from framework.server.endpoints import UdpUrl
 from sim.simulator import FRAME_RATE_HZ, FrameOutput, Simulator
 
 log = logging.getLogger("kickoff.sim")

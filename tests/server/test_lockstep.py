@@ -2,6 +2,7 @@
 
 import socket
 import threading
+import time
 
 from framework.protocol import messages as msg
 from framework.radio.packet import decode_packet
@@ -90,8 +91,6 @@ def test_a_client_that_does_not_answer_costs_only_the_budget():
 
 
 def test_a_client_that_stops_answering_stands_still_and_is_no_longer_waited_for():
-    import time
-
     core = ServerCore(ServerConfig(), start_time=0.0)
     scene = SyntheticScene(seed=3)
     stop = threading.Event()
@@ -141,8 +140,6 @@ def test_work_while_waiting_runs_once_a_frame_after_the_sees_are_out():
         sock.sendto(msg.Init(1, 1, Team.BLUE, "mute").encode(), ("127.0.0.1", server.port))
         assert server.wait_for_clients(1, timeout_s=2.0)
         sock.recv(65535)  # the init reply
-
-        import time
 
         def look():
             # the see of this frame is already waiting in the client's socket
