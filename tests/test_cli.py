@@ -111,7 +111,8 @@ def test_a_client_process_starts_without_the_simulator_server_or_tracker(start, 
     whole command line; a student's robot being graded has two more, the sandbox's launcher and
     relay (``framework.grading.team_match``). None of them may import the simulator (pymunk),
     the tracker (filterpy, and through it scipy) or the GUI and grading stacks, which they never
-    use and which took about 0.75 s of CPU per process to import."""
+    use and which cost about 0.8 s of CPU per process (1.2 s against 0.4 s for
+    ``kickoff client --help``)."""
     probe = f"import sys; {start}; print(' '.join(sorted(sys.modules)))"
     loaded = set(subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
                                 check=True).stdout.split())
