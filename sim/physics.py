@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 import pymunk.batch as batch
+from pymunk._chipmunk import ffi as _cp_ffi
+from pymunk._chipmunk import lib as _cp
 
 from framework.world.field import FieldGeometry, field_by_name
 from sim.ball import advance_ball_friction
@@ -846,16 +848,26 @@ class PhysicsWorld:
     def _wall_robot_contact(self, arbiter: pymunk.Arbiter,
                             box: tuple[float, float, float, float], index: int) -> None:
         """A wall box (shape a) and robot ``index`` (shape b): the circle's contact if the
-        robot meets the box with its arc (see above)."""
+        robot meets the box with its arc (see above).
+
+        :meth:`_arc_normal` written out, since this runs every step for every robot that
+        leans on a wall.
+        """
         x0, y0, x1, y1 = box
-        body = self._robot_bodies[index]
-        cx, cy = body.position
+        handle = self._robot_bodies[index]._body
+        centre = _cp.cpBodyGetPosition(handle)
+        cx, cy = centre.x, centre.y
         px, py = min(max(cx, x0), x1), min(max(cy, y0), y1)  # the box's point nearest the centre
-        normal = self._arc_normal(px, py, cx, cy, body.angle)
-        if normal is not None:  # from the wall to the robot
-            nx, ny = normal
-            radius = self._hull_radius
-            self._set_contact(arbiter, nx, ny, px, py, cx - radius * nx, cy - radius * ny)
+        dx, dy = cx - px, cy - py
+        distance = math.hypot(dx, dy)
+        if distance < 1e-9:
+            return  # the centre inside the box: only Chipmunk can push it out
+        nx, ny = dx / distance, dy / distance  # from the wall to the robot
+        angle = _cp.cpBodyGetAngle(handle)
+        if -(nx * math.cos(angle) + ny * math.sin(angle)) >= self._cos_front_half_angle:
+            return  # it touches with its flat front or a front corner
+        radius = self._hull_radius
+        self._set_contact(arbiter, nx, ny, px, py, cx - radius * nx, cy - radius * ny)
 
     def _robot_robot_contact(self, arbiter: pymunk.Arbiter, index_a: int, index_b: int) -> None:
         """Robots ``index_a`` (shape a) and ``index_b`` (shape b): the circle's contact if
@@ -916,12 +928,22 @@ class PhysicsWorld:
     def _set_contact(arbiter: pymunk.Arbiter, nx: float, ny: float, ax: float, ay: float,
                      bx: float, by: float) -> None:
         """Make every contact point of the arbiter (a on shape a, b on shape b) these points,
-        with normal n (from shape a to shape b)."""
-        count = len(arbiter.contact_point_set.points)
-        if count:
-            point = pymunk.ContactPoint(pymunk.Vec2d(ax, ay), pymunk.Vec2d(bx, by), 0.0)
-            arbiter.contact_point_set = pymunk.ContactPointSet(pymunk.Vec2d(nx, ny),
-                                                               [point] * count)
+        with normal n (from shape a to shape b).
+
+        Chipmunk's own point set is edited in place, as pymunk's ``contact_point_set`` setter
+        does, but without building pymunk's Python copy of it first: this runs for every robot
+        that leans on a wall or another robot, every step.
+        """
+        handle = arbiter._arbiter
+        points = _cp.cpArbiterGetContactPointSet(handle)
+        if points.count:
+            points.normal = (nx, ny)
+            for k in range(points.count):
+                point = points.points[k]
+                point.pointA = (ax, ay)
+                point.pointB = (bx, by)
+                point.distance = 0.0
+            _cp.cpArbiterSetContactPointSet(handle, _cp_ffi.addressof(points))
 
     def _ball_robot_begin(self, robot: int) -> None:
         self._touches.append(self._touch_event(robot, "contact"))
