@@ -4,10 +4,16 @@
 server on 127.0.0.1 and answers each ``see`` with the same constant ``com``, as fast as it can;
 it runs until it is terminated. The cost of real decision making is not in here on purpose: the
 benchmark measures the framework.
+
+The process asks the kernel to treat it as batch work (``SCHED_BATCH``): it is then not run the
+moment a ``see`` wakes it, in the middle of the server's ten sends, but when the server waits.
+On the one core the benchmark uses, that is one switch to the clients a frame instead of up to
+ten, the switches a client on a core of its own would not cost the server either.
 """
 
 from __future__ import annotations
 
+import os
 import selectors
 import socket
 import sys
@@ -21,6 +27,8 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     port, count = int(args[0]), int(args[1])
     server = ("127.0.0.1", port)
+    if hasattr(os, "SCHED_BATCH"):  # Linux; elsewhere the clients just run as usual
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
     selector = selectors.DefaultSelector()
     for index in range(count):
         team = Team.BLUE if index < 5 else Team.YELLOW

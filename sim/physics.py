@@ -58,7 +58,9 @@ _FRONT_APPROACH_SPEED_MPS = 1e-3
 _READ_FIELDS = (batch.BodyFields.ANGLE | batch.BodyFields.POSITION | batch.BodyFields.VELOCITY
                 | batch.BodyFields.ANGULAR_VELOCITY)
 _WRITE_FIELDS = batch.BodyFields.FORCE | batch.BodyFields.TORQUE
-_A, _X, _Y, _VX, _VY, _W = range(6)
+ROW_ANGLE, ROW_X, ROW_Y, ROW_VX, ROW_VY, ROW_OMEGA = range(6)
+"""Columns of :meth:`PhysicsWorld.rows` (and of :meth:`PhysicsWorld.driven_arrays`' records)."""
+_A, _X, _Y, _VX, _VY, _W = ROW_ANGLE, ROW_X, ROW_Y, ROW_VX, ROW_VY, ROW_OMEGA
 
 
 class PhysicsCallbackError(RuntimeError):
@@ -450,6 +452,19 @@ class PhysicsWorld:
             array.flags.writeable = False
         return PhysicsState(self.time_s, self.step_count, pose, velocity, ball_position,
                             ball_velocity, spin)
+
+    def rows(self) -> tuple[list[list[float]], list[float]]:
+        """Every body's state as plain Python floats, for code that reads it object by object.
+
+        Returns:
+            ``(rows, headings)``: ``rows[i]`` is ``[angle, x, y, vx, vy, omega]`` of robot ``i``
+            (``rows[n_robots]`` is the ball), in :meth:`robot_index` order; ``headings[i]`` is
+            robot ``i``'s angle wrapped into (-pi, pi], the same numbers as :meth:`state`'s.
+            Converting once costs less than reading the numpy arrays element by element.
+        """
+        rec = self._records
+        headings = (math.pi - np.remainder(math.pi - rec[:self.n_robots, _A], 2.0 * math.pi))
+        return rec.tolist(), headings.tolist()
 
     def wheel_speeds(self) -> np.ndarray:
         """Wheel angular velocities, wheel side (after the gearbox), (n_robots, 4) in rad/s.

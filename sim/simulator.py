@@ -39,6 +39,11 @@ from framework.world.state import BallState, RobotCommand, RobotState, Team, Wor
 from sim.control import ControlLaw
 from sim.motor import MotorModel
 from sim.physics import PhysicsWorld
+from sim.physics import ROW_OMEGA as _W
+from sim.physics import ROW_VX as _VX
+from sim.physics import ROW_VY as _VY
+from sim.physics import ROW_X as _X
+from sim.physics import ROW_Y as _Y
 from sim.physics_config import PhysicsConfig
 from sim.radio import RadioConfig, SimRadio
 from sim.referee import AutoReferee, RefereeConfig, RefereeEvent, RefereeView
@@ -359,11 +364,12 @@ class Simulator:
         self.physics.set_actuators(index, kick, min(max(command.dribble_mode, 0), 3))
 
     def _emit(self, time_s: float) -> FrameOutput:
-        state = self.physics.state()
-        ball = (float(state.ball_position[0]), float(state.ball_position[1]))
-        robots = [(self.teams[i], i % self.n_per_team, float(state.robot_pose[i, 0]),
-                   float(state.robot_pose[i, 1]), float(state.robot_pose[i, 2]))
-                  for i in range(self.n_robots)]
+        rows, headings = self.physics.rows()
+        n, per_team, teams = self.n_robots, self.n_per_team, self.teams
+        ball_row = rows[n]
+        ball = (ball_row[_X], ball_row[_Y])
+        robots = [(teams[i], i % per_team, rows[i][_X], rows[i][_Y], headings[i])
+                  for i in range(n)]
         packets = tuple(self.vision.packets(time_s, ball, robots))
         self._pending_vision.append((self.frame + self.config.vision_latency_frames, packets))
         vision: tuple[bytes, ...] = ()
@@ -374,9 +380,8 @@ class Simulator:
         events: tuple[RefereeEvent, ...] = ()
         if self.referee is not None:
             outputs = self.referee.step(RefereeView(
-                time_s, BallState(ball[0], ball[1], float(state.ball_velocity[0]),
-                                  float(state.ball_velocity[1])),
-                self._robot_states(state), tuple(self._touches),
+                time_s, BallState(ball[0], ball[1], ball_row[_VX], ball_row[_VY]),
+                self._robot_states(rows, headings), tuple(self._touches),
                 self._goal_team(self.physics.ball_in_goal())))
             events = outputs.events
             if outputs.place_ball and outputs.ball_placement_target is not None:
@@ -402,13 +407,13 @@ class Simulator:
         self.stats.frames += 1
         return FrameOutput(time_s, self.frame - 1, vision, modern, legacy, events, kicks)
 
-    def _robot_states(self, state) -> tuple[RobotState, ...]:
-        return tuple(
-            RobotState(self.teams[i], i % self.n_per_team, float(state.robot_pose[i, 0]),
-                       float(state.robot_pose[i, 1]), float(state.robot_pose[i, 2]),
-                       float(state.robot_velocity[i, 0]), float(state.robot_velocity[i, 1]),
-                       float(state.robot_velocity[i, 2]))
-            for i in range(self.n_robots))
+    def _robot_states(self, rows: list[list[float]], headings: list[float]
+                      ) -> tuple[RobotState, ...]:
+        """The robots' true states from :meth:`PhysicsWorld.rows`."""
+        teams, per_team = self.teams, self.n_per_team
+        return tuple(RobotState(teams[i], i % per_team, row[_X], row[_Y], headings[i],
+                                 row[_VX], row[_VY], row[_W])
+                     for i, row in enumerate(rows[:self.n_robots]))
 
     def _goal_team(self, side: int) -> Team | None:
         """The team whose goal is on ``side`` (+1: +x, -1: -x), per the referee's ends."""
@@ -424,10 +429,10 @@ class Simulator:
 
     def world(self) -> WorldState:
         """The ground truth now (global frame, SI): what the graders and the GUI use."""
-        state = self.physics.state()
-        ball = BallState(float(state.ball_position[0]), float(state.ball_position[1]),
-                         float(state.ball_velocity[0]), float(state.ball_velocity[1]))
-        return WorldState(self.time_s, ball, self._robot_states(state))
+        rows, headings = self.physics.rows()
+        ball = rows[self.n_robots]
+        return WorldState(self.time_s, BallState(ball[_X], ball[_Y], ball[_VX], ball[_VY]),
+                          self._robot_states(rows, headings))
 
     def fingerprint(self) -> bytes:
         """The exact physical state as bytes: equal fingerprints mean identical trajectories."""
