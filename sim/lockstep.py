@@ -7,6 +7,13 @@ the simulator's vision and referee packets go into the server, the server serves
 back to the simulated robots at the start of the next frame, 16.7 ms later, as they would over
 the air. Grading and tournaments run matches this way; it is deterministic for a seed as long as
 every client answers within the server's budget.
+
+Pipelined (``pipelined=True``), the simulator computes the next frame while the clients decide
+on this one, so a two-core machine works on both at once. The price is one frame of radio
+latency: the commands answered to frame n's ``see`` reach the robots at the start of frame
+n + 2 (33 ms after the see rather than 17; a real field's loop, camera to robot, takes longer
+still). The schedule is fixed, so a pipelined match is as deterministic as a plain one; it is
+a different match from the plain one with the same seed, though, since the robots act later.
 """
 
 from __future__ import annotations
@@ -25,12 +32,15 @@ class LockstepMatch:
     Args:
         sim: the simulator (it owns the seed).
         server: the lockstep server the clients are connected to.
+        pipelined: simulate the next frame while the clients decide (see the module doc).
     """
 
-    def __init__(self, sim: Simulator, server: LockstepServer) -> None:
+    def __init__(self, sim: Simulator, server: LockstepServer, pipelined: bool = False) -> None:
         self.sim = sim
         self.server = server
+        self.pipelined = pipelined
         self._radio: list[tuple[Team, bytes]] = []
+        self._ahead: FrameOutput | None = None  # pipelined: the frame simulated, not yet served
         self.simulator_wall_s = 0.0
         """Wall time spent in the simulator's frames so far (the rest of a step is the server's
         and its clients'); ``kickoff bench sim`` reports the split."""
@@ -53,22 +63,48 @@ class LockstepMatch:
         finally:
             self.server.budget_s = saved
         self._radio = []
+        self._ahead = None
         return out
 
     def step(self, while_waiting: Callable[[FrameOutput], None] | None = None) -> FrameOutput:
         """Simulate one frame, serve it to the clients, collect their radio packets.
 
+        Pipelined, the frame served is the one simulated during the previous step, and the
+        next one is simulated while the clients decide; the simulator is then one frame ahead
+        of the returned output when this returns.
+
         Args:
             while_waiting: called with the frame's output while the clients decide (see
                 :meth:`LockstepServer.step`); it may read the simulator but not change it.
+                Pipelined, it runs before the simulator moves on, so it reads the frame it is
+                given.
         """
+        if not self.pipelined:
+            out = self._simulate()
+            self._serve(out)
+            if while_waiting is not None:
+                while_waiting(out)
+            self._collect()
+            return out
+        out = self._ahead if self._ahead is not None else self._simulate()
+        self._serve(out)
+        if while_waiting is not None:
+            while_waiting(out)
+        self._ahead = self._simulate()  # with the commands answered one frame ago
+        self._collect()
+        return out
+
+    def _simulate(self) -> FrameOutput:
         started = time.perf_counter()
         out = self.sim.step(self._radio)
         self.simulator_wall_s += time.perf_counter() - started
-        radio = self.server.step(list(out.vision), [(packet, False) for packet in out.referee],
-                                 None if while_waiting is None else lambda: while_waiting(out))
-        self._radio = [(packet.team, packet.data) for packet in radio]
         return out
+
+    def _serve(self, out: FrameOutput) -> None:
+        self.server.serve(list(out.vision), [(packet, False) for packet in out.referee])
+
+    def _collect(self) -> None:
+        self._radio = [(packet.team, packet.data) for packet in self.server.collect()]
 
     def run(self, frames: int) -> FrameOutput | None:
         """Run ``frames`` frames; returns the last frame's output (None if ``frames`` is 0)."""

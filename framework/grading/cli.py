@@ -47,8 +47,8 @@ def register(commands, bench_targets) -> None:
 
 
 def add_match_options(parser: argparse.ArgumentParser, duration_s: float) -> None:
-    """``--blue``, ``--yellow``, ``--seed`` and ``--duration``: which match to play (``kickoff
-    match`` and ``kickoff bench match``)."""
+    """``--blue``, ``--yellow``, ``--seed``, ``--duration`` and ``--no-pipeline``: which match to
+    play (``kickoff match`` and ``kickoff bench match``)."""
     from framework.cli import _positive
 
     parser.add_argument("--blue", default="solutions", metavar="TEAM",
@@ -60,6 +60,10 @@ def add_match_options(parser: argparse.ArgumentParser, duration_s: float) -> Non
     parser.add_argument("--duration", type=_positive, default=duration_s, metavar="S",
                         help=f"playing time in simulated seconds, two halves "
                              f"(default {duration_s:g})")
+    parser.add_argument("--no-pipeline", dest="pipelined", action="store_false",
+                        help="lockstep: do not simulate the next frame while the clients "
+                             "decide (slower on two cores; the robots act one frame, 16.7 ms, "
+                             "sooner, so it is a different match for the same seed)")
 
 
 def summary(result) -> str:
@@ -93,7 +97,8 @@ def run_match(args: argparse.Namespace) -> int:
     try:
         config = MatchConfig(blue=args.blue, yellow=args.yellow, seed=args.seed,
                              duration_s=args.duration, realtime=args.realtime,
-                             budget_s=args.budget, sim=SimConfig(controller=args.controller))
+                             budget_s=args.budget, pipelined=args.pipelined,
+                             sim=SimConfig(controller=args.controller))
     except ValueError as error:
         print(f"kickoff match: {error}", file=sys.stderr)
         return 2

@@ -60,6 +60,11 @@ class MatchConfig:
             depend on the machine's speed (``late_answers`` in the result counts them), so this
             is generous; what a role may compute per frame is limited separately, in CPU time,
             by the client (``kickoff client --tick-budget``, 50 ms).
+        pipelined: lockstep: the simulator computes the next frame while the clients decide on
+            this one (:class:`sim.lockstep.LockstepMatch`), which on two cores makes a match
+            about a quarter faster. The robots then act on a ``see`` one frame (16.7 ms) later:
+            33 ms after it rather than 17, still less than a real field's loop. False plays the
+            plain schedule, a different match for the same seed.
         connect_timeout_s: how long the clients may take to start and connect.
         sim: the simulator's settings (its referee's half time is set from ``duration_s``).
         client_command: how to start one robot's client process.
@@ -72,6 +77,7 @@ class MatchConfig:
     duration_s: float = 60.0
     realtime: bool = False
     budget_s: float = 2.0
+    pipelined: bool = True
     connect_timeout_s: float = 60.0
     sim: SimConfig = field(default_factory=SimConfig)
     client_command: ClientCommand = kickoff_client_command
@@ -133,6 +139,7 @@ class MatchResult:
             "frames": self.frames, "wall_s": round(self.wall_s, 3),
             "realtime_factor": round(self.realtime_factor, 2),
             "mode": "realtime" if self.config.realtime else "lockstep",
+            "pipelined": not self.config.realtime and self.config.pipelined,
             "late_answers": self.late_answers,
             "teams": {team.value: {
                 "goals": stats.goals, "fouls": stats.fouls, "fouls_by_kind": stats.fouls_by_kind,
@@ -219,7 +226,8 @@ def _derive_seed(seed: int, index: int) -> int:
 
 FrameObserver = Callable[[Simulator, ServerCore, FrameOutput], None]
 """Called after every frame with the simulator, the server core and the frame (the GUI's
-``kickoff match --view``); it must not change them."""
+``kickoff match --view``); it must not change them. In a pipelined match the simulator is
+already one frame past the frame it is given."""
 
 
 def play_match(config: MatchConfig, out_dir: str | Path | None = None,
@@ -267,10 +275,28 @@ def _start_clients(config: MatchConfig, sim: Simulator, port: int,
             try:
                 clients[name] = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
                                                  env=env)
+                if not config.realtime:
+                    _as_batch_work(clients[name].pid)
             finally:
                 if out is not None:
                     log.close()
     return clients
+
+
+def _as_batch_work(pid: int) -> None:
+    """Let a lockstep client run as batch work (Linux ``SCHED_BATCH``), where there is one.
+
+    A client woken by its ``see`` then waits for a free core instead of taking the core from
+    the match process halfway through its ten sends; the match process, which every client
+    waits for, keeps its core. It is set just after the start, before the client has finished
+    importing, so the processes it starts (the grader's sandbox) inherit it too; if the
+    system refuses, the client runs as usual, only slower, and the match is the same.
+    """
+    if hasattr(os, "SCHED_BATCH"):
+        try:
+            os.sched_setscheduler(pid, os.SCHED_BATCH, os.sched_param(0))
+        except OSError:
+            pass
 
 
 def _stop_clients(clients: dict[str, subprocess.Popen]) -> dict[str, int | None]:
@@ -315,7 +341,7 @@ def _play_lockstep(config: MatchConfig, sim: Simulator, out: Path | None,
                     f"{len(missing)} client(s) did not connect within "
                     f"{config.connect_timeout_s:g} s: {', '.join(missing)}"
                     + (f"; see {out / 'clients'}" if out is not None else ""))
-            match = LockstepMatch(sim, server)
+            match = LockstepMatch(sim, server, pipelined=config.pipelined)
             stats.frame(match.warm_up())
             late_warm_up = server.stats.late
             started = time.perf_counter()

@@ -81,7 +81,7 @@ class _Window:
 
 
 def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
-                cores: int | None = None) -> dict:
+                cores: int | None = None, pipelined: bool = True) -> dict:
     """Play one match and measure it; returns the figures (ms of CPU per frame) and lines."""
     from framework.grading.match import MatchConfig, play_match  # heavy: not at parser time
     from sim.simulator import FRAME_RATE_HZ
@@ -90,8 +90,8 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     window = _Window(first=max(1, frames // 5), last=max(2, frames * 4 // 5))
     cores = cores or len(os.sched_getaffinity(0))
     started = time.perf_counter()  # the set-up: the simulator, the clients, connecting, warm-up
-    result = play_match(MatchConfig(blue=blue, yellow=yellow, seed=seed, duration_s=duration_s),
-                        observer=window)
+    result = play_match(MatchConfig(blue=blue, yellow=yellow, seed=seed, duration_s=duration_s,
+                                    pipelined=pipelined), observer=window)
     total_wall_s = time.perf_counter() - started
     if not window.frames or "match" not in window.cpu_s:
         raise RuntimeError("the match ended before the measuring window closed; give a longer "
@@ -109,15 +109,16 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     bound = 1e3 / FRAME_RATE_HZ / (total / cores) if total > 0 else None
     figures = {
         "blue": blue, "yellow": yellow, "seed": seed, "duration_s": duration_s,
-        "frames_measured": window.frames, "cores": cores,
+        "pipelined": pipelined, "frames_measured": window.frames, "cores": cores,
         "cpu_ms_per_frame": per_frame, "client_mean_ms": by_team,
         "total_cpu_ms_per_frame": total, "realtime_bound": bound,
         "realtime_factor": result.realtime_factor,
         "setup_s": total_wall_s - result.wall_s, "late_answers": result.late_answers,
     }
     lines = [
-        f"match {blue} (blue) vs {yellow} (yellow), seed {seed}, {duration_s:g} s; CPU per "
-        f"frame over {window.frames} frames in the middle of the match:",
+        f"match {blue} (blue) vs {yellow} (yellow), seed {seed}, {duration_s:g} s"
+        f"{'' if pipelined else ', not pipelined'}; CPU per frame over {window.frames} frames "
+        f"in the middle of the match:",
         f"  match process (simulator, server, runner) {per_frame['match']:.3f} ms",
         *(f"  each {team} client {ms:.3f} ms on average" for team, ms in by_team.items()),
         f"  total {total:.3f} ms, so on {cores} core(s) at most "
@@ -137,7 +138,8 @@ def run_match_bench(args: argparse.Namespace) -> int:
     """Entry point of ``kickoff bench match``."""
     runs = []
     for seed in range(args.seed, args.seed + args.matches):
-        figures = bench_match(args.blue, args.yellow, seed, args.duration)
+        figures = bench_match(args.blue, args.yellow, seed, args.duration,
+                              pipelined=args.pipelined)
         print("\n".join(figures["lines"]))
         runs.append({k: v for k, v in figures.items() if k != "lines"})
     doc: dict = {"runs": runs}

@@ -72,6 +72,7 @@ class LockstepServer:
         self.port = self.sock.getsockname()[1]
         self._selector = selectors.DefaultSelector()
         self._selector.register(self.sock, selectors.EVENT_READ)
+        self._served_at: float | None = None  # set by serve(), cleared by collect()
 
     def close(self) -> None:
         self._selector.close()
@@ -118,7 +119,7 @@ class LockstepServer:
 
     def step(self, vision: list[bytes] = (), referee: list[tuple[bytes, bool]] = (),
              while_waiting: Callable[[], None] | None = None) -> list[RadioOut]:
-        """Advance one frame.
+        """Advance one frame: :meth:`serve` then :meth:`collect`.
 
         Args:
             vision: SSL-Vision datagrams captured during this frame.
@@ -131,6 +132,20 @@ class LockstepServer:
         Returns:
             The radio packets to deliver to the robots for this frame.
         """
+        self.serve(vision, referee)
+        if while_waiting is not None:
+            while_waiting()
+        return self.collect()
+
+    def serve(self, vision: list[bytes] = (), referee: list[tuple[bytes, bool]] = ()) -> None:
+        """The first half of a frame: take its vision and referee packets, send every ``see``.
+
+        The clients' budget starts here. Until :meth:`collect`, the caller may do work of its
+        own (a pipelined match simulates the next frame) while the clients decide.
+        """
+        if self._served_at is not None:
+            raise RuntimeError("serve() twice without collect(): every frame is served once "
+                               "and then collected")
         now = self.time
         core = self.core
         for data, legacy in referee:
@@ -139,10 +154,21 @@ class LockstepServer:
             core.on_vision(data, now)
         self._drain()
         self._send(core.on_frame(now))
-        started = time.monotonic()  # the budget runs from the sees, whatever the runner does
+        self._served_at = time.monotonic()  # the budget runs from the sees
+
+    def collect(self) -> list[RadioOut]:
+        """The second half of a frame: wait for the answers (or the budget), return the radio.
+
+        Returns:
+            The radio packets to deliver to the robots for the frame :meth:`serve` began.
+        """
+        started = self._served_at
+        if started is None:
+            raise RuntimeError("collect() without serve(): serve the frame first")
+        self._served_at = None
+        now = self.time
+        core = self.core
         deadline = started + self.budget_s
-        if while_waiting is not None:
-            while_waiting()
         late = self._late_in_a_row
         limit = self.late_limit
         while not all(s.answered or late.get(s.session_id, 0) >= limit for s in core.sessions):
