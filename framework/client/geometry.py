@@ -15,7 +15,7 @@ from framework.world.units import wrap_angle
 __all__ = ["Vec2", "angle_difference", "to_robot_frame", "to_world_frame", "wrap_angle"]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(frozen=True, slots=True, init=False)
 class Vec2:
     """A 2-D vector or point, in metres (or m/s for a velocity).
 
@@ -25,6 +25,12 @@ class Vec2:
 
     x: float = 0.0
     y: float = 0.0
+
+    def __init__(self, x: float = 0.0, y: float = 0.0) -> None:
+        # What the frozen dataclass's own __init__ does, through the slots directly: a role
+        # makes hundreds of vectors a frame, and this takes two thirds of the time.
+        _set_x(self, x)
+        _set_y(self, y)
 
     def __add__(self, other: "Vec2") -> "Vec2":
         return Vec2(self.x + other.x, self.y + other.y)
@@ -90,6 +96,10 @@ class Vec2:
     def polar(length: float, angle_rad: float) -> "Vec2":
         """The vector of this length pointing at ``angle_rad``."""
         return Vec2(length * math.cos(angle_rad), length * math.sin(angle_rad))
+
+
+_set_x = Vec2.x.__set__  # the slots' own setters, which the frozen __setattr__ does not guard
+_set_y = Vec2.y.__set__
 
 
 def angle_difference(target_rad: float, current_rad: float) -> float:
