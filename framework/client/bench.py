@@ -1,10 +1,14 @@
-"""``kickoff bench client``: what one frame of a client costs, on synthetic worlds.
+"""``kickoff bench client``: what one frame of a client costs, on synthetic worlds or replayed.
 
 For every robot of one team, the same stream of ``see`` datagrams (the scripted scene of
 :mod:`framework.server.synthetic`, a referee sequence stop -> kick-off -> normal start so that
 every game state is visited) is decoded, decided by a :class:`RobotBrain` and answered with an
 encoded ``com``; each frame is timed with ``time.perf_counter``. Reported: the median and the
 99th percentile per frame, in milliseconds, over all robots.
+
+With ``--replay`` the datagrams are the ones robots received in real matches
+(:mod:`framework.client.recording`), and each frame's answer (the ``com`` and any ``say``) is
+also compared with the one the robot sent then.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import statistics
 import time
 
 from framework.client.engine import RobotBrain
+from framework.client.recording import FROM_CLIENT, Recording
 from framework.client.team import TeamSpec
 from framework.protocol import messages as msg
 from framework.server.synthetic import SyntheticScene
@@ -79,3 +84,80 @@ def bench_client(spec: TeamSpec, frames: int = 3000, color: Team = Team.BLUE) ->
              f"{FRAME_S * 1e3:.1f} ms"]
     return {"team": spec.name, "frames": len(durations), "median_ms": median * 1e3,
             "p99_ms": p99 * 1e3, "max_ms": durations[-1] * 1e3, "lines": lines}
+
+
+def _answers(datagrams) -> list[tuple[bytes, ...]]:
+    """The recorded client datagrams grouped by frame: what followed each ``see``."""
+    frames: list[list[bytes]] = []
+    seen_first = False
+    for direction, data in datagrams:
+        if direction == FROM_CLIENT:
+            if seen_first and not data.startswith(b"(bye"):
+                frames[-1].append(data)
+        elif data.startswith(b"(see"):
+            seen_first = True
+            frames.append([])
+    return [tuple(frame) for frame in frames]
+
+
+def replay(recording: Recording, spec: TeamSpec) -> tuple[list[float], int, int]:
+    """Feed a recording's server datagrams to a fresh brain of ``spec``.
+
+    Returns:
+        (the time of every ``see`` frame in seconds, the number of frames, how many of them
+        were answered differently from the recording).
+    """
+    header = recording.header
+    field = field_by_name(header["field"])
+    defend = {"auto": None, "positive": True, "negative": False}.get(header["defend"])
+    brain = RobotBrain(spec, Team(header["color"]), int(header["number"]), field,
+                       seed=int(header["seed"]), defend_positive=defend, tick_budget_s=None)
+    recorded = _answers(recording.datagrams)
+    durations, differ = [], 0
+    for direction, data in recording.datagrams:
+        if direction == FROM_CLIENT:
+            continue
+        started = time.perf_counter()
+        message = msg.decode_server(data)
+        if isinstance(message, msg.See):
+            com, says = brain.on_see(message)
+            answer = (com.encode(), *(say.encode() for say in says))
+            durations.append(time.perf_counter() - started)
+            frame = len(durations) - 1
+            if frame >= len(recorded) or answer != recorded[frame]:
+                differ += 1
+        elif isinstance(message, msg.Hear):
+            brain.on_hear(message)
+        elif isinstance(message, msg.Geometry):
+            brain.on_geometry(message)
+    return durations, len(durations), differ
+
+
+def bench_replay(recordings: list[Recording], teams: dict[str, TeamSpec],
+                 team: str | None = None) -> dict:
+    """Time the replay of every recording; ``team`` overrides the recorded team if given."""
+    durations, frames, differ = [], 0, 0
+    for recording in recordings:
+        spec = teams[team or recording.header["team"]]
+        times, count, wrong = replay(recording, spec)
+        durations += times
+        frames += count
+        differ += wrong
+    if not durations:
+        raise ValueError("the recordings hold no see: record a client that took part in a "
+                         "match")
+    durations.sort()
+    median = statistics.median(durations)
+    p99 = durations[min(len(durations) - 1, int(0.99 * len(durations)))]
+    names = sorted({team or r.header["team"] for r in recordings})
+    lines = [f"client decision cost, replayed: {len(recordings)} recording(s), team(s) "
+             f"{', '.join(names)}, {frames} frames (decode see + four layers + encode com):",
+             f"  median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms, max "
+             f"{durations[-1] * 1e3:.3f} ms per frame; the frame period is "
+             f"{FRAME_S * 1e3:.1f} ms",
+             f"  answered as recorded in {frames - differ} of {frames} frames"
+             + ("" if not differ else " (a role that draws on the clock, a CPU budget that "
+                                      "ran out live, or another team)")]
+    return {"teams": names, "frames": frames, "differing_frames": differ,
+            "median_ms": median * 1e3, "p99_ms": p99 * 1e3, "max_ms": durations[-1] * 1e3,
+            "lines": lines}

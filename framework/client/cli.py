@@ -94,6 +94,9 @@ def register(commands, bench_targets) -> None:
     _add_common(client)
     client.add_argument("--number", type=int, required=True, metavar="N",
                         help="the robot's RoboNum (1-5 on the 2010 field)")
+    client.add_argument("--record", metavar="FILE",
+                        help="write every datagram from and to the server to FILE, for "
+                             "kickoff bench client --replay FILE")
     add_logging_options(client)
     client.set_defaults(run=run_client)
 
@@ -109,10 +112,16 @@ def register(commands, bench_targets) -> None:
 
     bench = bench_targets.add_parser(
         "client", help="per-frame decision cost of a client (median, p99)",
-        description="Time one robot's client on synthetic worlds: decoding the see, the four "
-                    "layers, encoding the com.")
-    bench.add_argument("--team", default="solutions", metavar="PATH",
-                       help="the team to time (default solutions)")
+        description="Time one robot's client on synthetic worlds, or with --replay on what "
+                    "robots received in real matches: decoding the see, the four layers, "
+                    "encoding the com.")
+    bench.add_argument("--team", default=None, metavar="PATH",
+                       help="the team to time (default solutions; with --replay, the team "
+                            "each recording was made with)")
+    bench.add_argument("--replay", nargs="+", metavar="FILE",
+                       help="replay these recordings (kickoff client --record, kickoff match "
+                            "--record-clients) instead of the synthetic scene, and count the "
+                            "frames whose answer differs from the recorded one")
     bench.add_argument("--frames", type=int, default=3000,
                        help="frames per robot (default 3000)")
     bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
@@ -152,7 +161,20 @@ def run_client(args: argparse.Namespace) -> int:
                        defend_positive=_defend(args.defend),
                        tick_budget_s=args.tick_budget or None)
     name = f"{spec.package[-20:]}-{color.letter}{args.number}".replace("_", "-")
-    connection = ClientConnection(brain, args.server, args.protocol, name, args.timeout)
+    recorder = None
+    if args.record:
+        from framework.client.recording import Recorder
+        try:
+            recorder = Recorder(args.record, {
+                "color": color.value, "number": args.number, "team": str(args.team),
+                "seed": args.seed, "field": args.field, "defend": args.defend,
+                "protocol": args.protocol})
+        except OSError as error:
+            print(f"kickoff client: --record {args.record}: {error.strerror or error}",
+                  file=sys.stderr)
+            return 2
+    connection = ClientConnection(brain, args.server, args.protocol, name, args.timeout,
+                                  recorder)
 
     def stop(signum, frame) -> None:
         connection.stop()
@@ -164,6 +186,8 @@ def run_client(args: argparse.Namespace) -> int:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
         connection.close()
+        if recorder is not None:
+            recorder.close()
     return 0 if reason in ("stopped", "duration") else 1
 
 
@@ -230,11 +254,25 @@ def run_bench(args: argparse.Namespace) -> int:
     """``kickoff bench client``."""
     import json
 
-    from framework.client.bench import bench_client
-    spec = _resolve(args.team)
-    if spec is None:
-        return 2
-    figures = bench_client(spec, frames=args.frames)
+    from framework.client.bench import bench_client, bench_replay
+    if args.replay:
+        from framework.client.recording import RecordingError, read_recording
+        try:
+            recordings = [read_recording(path) for path in args.replay]
+        except (RecordingError, OSError) as error:
+            print(f"kickoff bench client: {error}", file=sys.stderr)
+            return 2
+        teams = {}
+        for team in {args.team or recording.header["team"] for recording in recordings}:
+            teams[team] = _resolve(team)
+            if teams[team] is None:
+                return 2
+        figures = bench_replay(recordings, teams, args.team)
+    else:
+        spec = _resolve(args.team or "solutions")
+        if spec is None:
+            return 2
+        figures = bench_client(spec, frames=args.frames)
     for line in figures["lines"]:
         print(line)
     if args.json:
@@ -251,6 +289,8 @@ def main(argv: list[str] | None = None) -> int:
     _add_common(parser)
     parser.add_argument("--number", type=int, required=True, metavar="N",
                         help="the robot's RoboNum")
+    parser.add_argument("--record", metavar="FILE",
+                        help="write every datagram from and to the server to FILE")
     add_logging_options(parser)
     args = parser.parse_args(argv)
     setup_logging(args.log_level, args.log_format)

@@ -18,6 +18,7 @@ import socket
 import time
 
 from framework.client.engine import RobotBrain
+from framework.client.recording import FROM_CLIENT, FROM_SERVER, Recorder
 from framework.protocol import messages as msg
 from framework.protocol.errors import InputError
 
@@ -55,11 +56,15 @@ class ClientConnection:
         version: protocol version to ask for (2 gives velocities, geometry, the referee state).
         name: the client's name in ``init`` (letters, digits, ``_ . : @ + -``).
         timeout_s: give up when the server is silent this long.
+        recorder: if given, every datagram from the server and every one sent is written to it
+            (:mod:`framework.client.recording`).
     """
 
     def __init__(self, brain: RobotBrain, server: tuple[str, int], version: int = 2,
-                 name: str = "kickoff-client", timeout_s: float = 5.0) -> None:
+                 name: str = "kickoff-client", timeout_s: float = 5.0,
+                 recorder: Recorder | None = None) -> None:
         self.brain = brain
+        self.recorder = recorder
         self.server = server
         self.version = version
         self.timeout_s = timeout_s
@@ -82,8 +87,11 @@ class ClientConnection:
         self.sock.close()
 
     def _send(self, message: msg.Message) -> None:
+        data = message.encode()
+        if self.recorder is not None:
+            self.recorder.write(FROM_CLIENT, data)
         try:
-            self.sock.sendto(message.encode(), self.server)
+            self.sock.sendto(data, self.server)
             self.counters[f"sent.{message.HEAD}"] += 1
         except OSError as error:
             self.counters["send-errors"] += 1
@@ -137,6 +145,8 @@ class ClientConnection:
                 self.counters["strangers"] += 1
                 continue
             handled += 1
+            if self.recorder is not None:
+                self.recorder.write(FROM_SERVER, data)
             self.handle(data)
 
     def handle(self, data: bytes) -> None:

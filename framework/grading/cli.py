@@ -31,6 +31,9 @@ def register(commands, bench_targets) -> None:
     match.add_argument("--out", default="match-out", metavar="DIR",
                        help="where to write result.json, match.log and the clients' output "
                             "(default ./match-out)")
+    match.add_argument("--record-clients", action="store_true",
+                       help="every client records what it receives and sends to "
+                            "DIR/clients/COLOUR-N.rec, for kickoff bench client --replay")
     match.add_argument("--view", action="store_true",
                        help="watch the match in the web GUI (the URL is printed); a lockstep "
                             "match is then paced to --view-speed")
@@ -98,6 +101,7 @@ def run_match(args: argparse.Namespace) -> int:
         config = MatchConfig(blue=args.blue, yellow=args.yellow, seed=args.seed,
                              duration_s=args.duration, realtime=args.realtime,
                              budget_s=args.budget, pipelined=args.pipelined,
+                             record_clients=args.record_clients,
                              sim=SimConfig(controller=args.controller))
     except ValueError as error:
         print(f"kickoff match: {error}", file=sys.stderr)

@@ -65,6 +65,10 @@ class MatchConfig:
             about a quarter faster. The robots then act on a ``see`` one frame (16.7 ms) later:
             33 ms after it rather than 17, still less than a real field's loop. False plays the
             plain schedule, a different match for the same seed.
+        record_clients: every client records what it receives and sends
+            (``kickoff client --record``) to ``OUT/clients/<colour>-<number>.rec``, for
+            ``kickoff bench client --replay``; needs an output folder, and a
+            ``client_command`` that passes ``--record`` on to ``kickoff client``.
         connect_timeout_s: how long the clients may take to start and connect.
         sim: the simulator's settings (its referee's half time is set from ``duration_s``).
         client_command: how to start one robot's client process.
@@ -78,6 +82,7 @@ class MatchConfig:
     realtime: bool = False
     budget_s: float = 2.0
     pipelined: bool = True
+    record_clients: bool = False
     connect_timeout_s: float = 60.0
     sim: SimConfig = field(default_factory=SimConfig)
     client_command: ClientCommand = kickoff_client_command
@@ -240,6 +245,9 @@ def play_match(config: MatchConfig, out_dir: str | Path | None = None,
             which robots were missing and where their output is).
     """
     out = Path(out_dir) if out_dir is not None else None
+    if config.record_clients and out is None:
+        raise ValueError("MatchConfig.record_clients needs an output folder (out_dir) to "
+                         "write the recordings to")
     if out is not None:
         (out / "clients").mkdir(parents=True, exist_ok=True)
     half = config.duration_s / 2.0
@@ -270,6 +278,8 @@ def _start_clients(config: MatchConfig, sim: Simulator, port: int,
             name = f"{color.value}-{number}"
             argv = config.client_command(team, color, number, port,
                                          _derive_seed(config.seed, team_index * 16 + number))
+            if config.record_clients:
+                argv = [*argv, "--record", str(out / "clients" / f"{name}.rec")]
             log = open(out / "clients" / f"{name}.log", "wb") if out is not None else \
                 subprocess.DEVNULL
             try:
