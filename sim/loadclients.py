@@ -28,7 +28,10 @@ def main(argv: list[str] | None = None) -> int:
     port, count = int(args[0]), int(args[1])
     server = ("127.0.0.1", port)
     if hasattr(os, "SCHED_BATCH"):  # Linux; elsewhere the clients just run as usual
-        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+        try:
+            os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+        except OSError:
+            pass  # refused (a container's policy): only the figure is a little lower
     selector = selectors.DefaultSelector()
     for index in range(count):
         team = Team.BLUE if index < 5 else Team.YELLOW

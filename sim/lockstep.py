@@ -5,15 +5,18 @@
 the simulator's vision and referee packets go into the server, the server serves its clients
 (real processes on loopback) and waits for their ``com``, and the radio packets it sends come
 back to the simulated robots at the start of the next frame, 16.7 ms later, as they would over
-the air. Grading and tournaments run matches this way; it is deterministic for a seed as long as
-every client answers within the server's budget.
+the air. That is the plain schedule (the default of this class, and what ``kickoff bench sim``
+measures); it is deterministic for a seed as long as every client answers within the server's
+budget.
 
-Pipelined (``pipelined=True``), the simulator computes the next frame while the clients decide
-on this one, so a two-core machine works on both at once. The price is one frame of radio
-latency: the commands answered to frame n's ``see`` reach the robots at the start of frame
-n + 2 (33 ms after the see rather than 17; a real field's loop, camera to robot, takes longer
-still). The schedule is fixed, so a pipelined match is as deterministic as a plain one; it is
-a different match from the plain one with the same seed, though, since the robots act later.
+Pipelined (``pipelined=True``; what ``kickoff match``, grading and tournaments play), the
+simulator computes the next frame while the clients decide on this one, so a two-core machine
+works on both at once. The price is one frame of radio latency: the commands answered to the
+``see`` of frame n reach the robots at the start of frame n + 2 instead of n + 1 (33 ms after
+the see rather than 17; a real field's loop, camera to robot, takes longer still). The schedule
+is fixed, so a pipelined match is as deterministic as a plain one; it is a different match from
+the plain one with the same seed, though, since the robots act later. Its last frame is served
+by :meth:`LockstepMatch.finish`.
 """
 
 from __future__ import annotations
@@ -42,8 +45,9 @@ class LockstepMatch:
         self._radio: list[tuple[Team, bytes]] = []
         self._ahead: FrameOutput | None = None  # pipelined: the frame simulated, not yet served
         self.simulator_wall_s = 0.0
-        """Wall time spent in the simulator's frames so far (the rest of a step is the server's
-        and its clients'); ``kickoff bench sim`` reports the split."""
+        """Wall time spent in the simulator's frames so far; in a plain match the rest of a step
+        is the server's and its clients' (``kickoff bench sim`` reports the split), in a
+        pipelined one the simulator's frames overlap the clients' time."""
 
     def warm_up(self, frames: int = 30, budget_s: float = 10.0) -> FrameOutput:
         """Let the clients start up before the match clock runs: the first frame, served again.
@@ -79,19 +83,36 @@ class LockstepMatch:
                 Pipelined, it runs before the simulator moves on, so it reads the frame it is
                 given.
         """
-        if not self.pipelined:
-            out = self._simulate()
-            self._serve(out)
+        out = self._simulate() if not self.pipelined or self._ahead is None else self._ahead
+        self._serve(out)
+        try:
             if while_waiting is not None:
                 while_waiting(out)
-            self._collect()
-            return out
-        out = self._ahead if self._ahead is not None else self._simulate()
+            if self.pipelined:
+                self._ahead = None
+                self._ahead = self._simulate()  # with the commands answered one frame ago
+        finally:
+            self._collect()  # even after an error: the server must not stay mid-frame
+        return out
+
+    def finish(self, while_waiting: Callable[[FrameOutput], None] | None = None
+               ) -> FrameOutput | None:
+        """Serve the frame a pipelined match has simulated ahead, without simulating further.
+
+        A pipelined match's runner stops on the referee's state of the frame simulated ahead
+        (the match is over in it), so that frame still has to reach the clients, the
+        statistics and the result; afterwards the simulator and the served frames agree again.
+        Returns that frame, or None when nothing is ahead (a plain match, or finished already).
+        """
+        out, self._ahead = self._ahead, None
+        if out is None:
+            return None
         self._serve(out)
-        if while_waiting is not None:
-            while_waiting(out)
-        self._ahead = self._simulate()  # with the commands answered one frame ago
-        self._collect()
+        try:
+            if while_waiting is not None:
+                while_waiting(out)
+        finally:
+            self._collect()
         return out
 
     def _simulate(self) -> FrameOutput:

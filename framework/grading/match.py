@@ -59,7 +59,8 @@ class MatchConfig:
             frame before that robot stands still for the frame. A late answer makes the match
             depend on the machine's speed (``late_answers`` in the result counts them), so this
             is generous; what a role may compute per frame is limited separately, in CPU time,
-            by the client (``kickoff client --tick-budget``, 50 ms).
+            by the client (``kickoff client --tick-budget``, 50 ms). Pipelined, the
+            simulation of the next frame (a millisecond or two) runs within it.
         pipelined: lockstep: the simulator computes the next frame while the clients decide on
             this one (:class:`sim.lockstep.LockstepMatch`), which on two cores makes a match
             about a quarter faster. The robots then act on a ``see`` one frame (16.7 ms) later:
@@ -298,9 +299,10 @@ def _as_batch_work(pid: int) -> None:
 
     A client woken by its ``see`` then waits for a free core instead of taking the core from
     the match process halfway through its ten sends; the match process, which every client
-    waits for, keeps its core. It is set just after the start, before the client has finished
-    importing, so the processes it starts (the grader's sandbox) inherit it too; if the
-    system refuses, the client runs as usual, only slower, and the match is the same.
+    waits for, keeps its core. It is set just after the start, so the processes the client starts
+    later inherit it (the grader's sandbox starts its robot after tens of milliseconds of
+    imports). If the system refuses, the client runs as usual, only slower, and the match is
+    the same.
     """
     if hasattr(os, "SCHED_BATCH"):
         try:
@@ -369,6 +371,9 @@ def _play_lockstep(config: MatchConfig, sim: Simulator, out: Path | None,
                              f"{sim.time_s / (time.perf_counter() - started):.1f}x real time")
                 if frame > frames + 30 * FRAME_RATE_HZ:
                     break  # a match that cannot end (e.g. a stalled restart): stop anyway
+            last = match.finish(while_waiting=stats.frame)  # pipelined: the frame ahead
+            if last is not None and observer is not None:
+                observer(sim, core, last)
             late = server.stats.late - late_warm_up
         finally:
             codes = _stop_clients(clients)

@@ -133,9 +133,12 @@ class LockstepServer:
             The radio packets to deliver to the robots for this frame.
         """
         self.serve(vision, referee)
-        if while_waiting is not None:
-            while_waiting()
-        return self.collect()
+        try:
+            if while_waiting is not None:
+                while_waiting()
+        finally:
+            radio = self.collect()  # even after an error: never left mid-frame
+        return radio
 
     def serve(self, vision: list[bytes] = (), referee: list[tuple[bytes, bool]] = ()) -> None:
         """The first half of a frame: take its vision and referee packets, send every ``see``.

@@ -21,15 +21,18 @@ def simple_clients(team, color, number, port, seed):
     return [sys.executable, CLIENT, str(port), color.value, str(number)]
 
 
-def test_a_short_lockstep_match_writes_its_result_and_log(tmp_path):
+@pytest.mark.parametrize("pipelined", [True, False])
+def test_a_short_lockstep_match_writes_its_result_and_log(tmp_path, pipelined):
     config = MatchConfig(blue="simple", yellow="simple", seed=5, duration_s=4.0,
-                         budget_s=2.0, client_command=simple_clients)
+                         budget_s=2.0, client_command=simple_clients, pipelined=pipelined)
     result = play_match(config, tmp_path)
     doc = json.loads((tmp_path / "result.json").read_text())
-    assert doc["seed"] == 5 and doc["mode"] == "lockstep"
+    assert doc["seed"] == 5 and doc["mode"] == "lockstep" and doc["pipelined"] is pipelined
     assert doc["frames"] >= 240  # 4 s at 60 Hz (a little more if the referee's clock paused)
     assert doc["late_answers"] == 0  # every client answered every frame within the budget
     assert doc["events"][0]["kind"] == "match_start"
+    # the last frame, which ends the match, is served and counted in both schedules
+    assert doc["events"][-1]["kind"] == "full_time"
     assert set(doc["teams"]) == {"blue", "yellow"}
     assert all(code in (0, -15) for code in doc["clients"].values()), doc["clients"]
     assert result.frames == doc["frames"]

@@ -126,5 +126,39 @@ def test_the_server_refuses_a_frame_served_twice_or_collected_unserved():
         server.serve()
         with pytest.raises(RuntimeError, match="serve\\(\\) twice"):
             server.serve()
-        assert server.collect() is not None
+        radio = server.collect()
+        assert [packet.team for packet in radio] == [Team.BLUE, Team.YELLOW]  # all STOP
         assert server.stats.steps == 1
+
+
+def test_an_error_while_the_clients_decide_does_not_leave_the_server_mid_frame():
+    sim = Simulator(SimConfig(referee=None), seed=1)
+    core = ServerCore(ServerConfig(field=sim.field), start_time=0.0)
+
+    def broken(out):
+        raise ZeroDivisionError("statistics")
+
+    with LockstepServer(core, budget_s=0.1) as server:
+        match = LockstepMatch(sim, server, pipelined=True)
+        with pytest.raises(ZeroDivisionError):
+            match.step(broken)
+        match.step()  # serves the next frame normally: the broken one was collected
+        assert server.stats.steps == 2
+
+
+def test_finish_serves_the_frame_simulated_ahead_and_only_that():
+    served = []
+    sim = Simulator(SimConfig(referee=None), seed=2)
+    core = ServerCore(ServerConfig(field=sim.field), start_time=0.0)
+    with LockstepServer(core, budget_s=0.1) as server:
+        match = LockstepMatch(sim, server, pipelined=True)
+        for _ in range(3):
+            match.step(lambda out: served.append(out.frame))
+        last = match.finish(lambda out: served.append(out.frame))
+        assert last is not None and last.frame == 3
+        assert match.finish() is None  # nothing ahead any more
+        assert server.stats.steps == 4
+    assert served == [0, 1, 2, 3]
+    assert sim.frame == 4  # the simulator and the served frames agree again
+    plain = LockstepMatch(Simulator(SimConfig(referee=None), seed=2), server)
+    assert plain.finish() is None
