@@ -121,7 +121,7 @@ def replay(recording: Recording, spec: TeamSpec) -> tuple[list[float], int, int]
         message = msg.decode_server(data)
         if isinstance(message, msg.See):
             com, says = brain.on_see(message)
-            answer = (com.encode(), *(say.encode() for say in says))
+            answer = (*(say.encode() for say in says), com.encode())  # as the client sends
             durations.append(time.perf_counter() - started)
             frame = len(durations) - 1
             if frame >= len(recorded) or answer != recorded[frame]:

@@ -1,8 +1,8 @@
 """The communication layer: one UDP socket to the server (docs/protocol.md), versions 1 and 2.
 
 :class:`ClientConnection` sends ``(init ...)`` until the server answers, hands every datagram to
-a :class:`~framework.client.engine.RobotBrain`, answers every ``see`` with exactly one ``com``
-(the lockstep server waits for it) followed by the brain's ``say`` messages, and says ``(bye)``
+a :class:`~framework.client.engine.RobotBrain`, answers every ``see`` with the brain's ``say``
+messages followed by exactly one ``com`` (the lockstep server waits for it), and says ``(bye)``
 when it stops. A datagram that is not a valid server message is counted, logged (the first few
 times) and ignored. It stops when told to (:meth:`ClientConnection.stop`, SIGINT/SIGTERM in
 :func:`run_client`), after ``duration_s``, or when the server has been silent for
@@ -164,9 +164,11 @@ class ClientConnection:
             self.connected = True  # a see means the server has our session, even if the
             # init reply was missed; and it waits for our com
             com, says = self.brain.on_see(message)
-            self._send(com)
+            # The says first: the com ends this robot's turn, and the lockstep server relays
+            # a frame's says to the teammates once every com is in (docs/protocol.md).
             for say in says:
                 self._send(say)
+            self._send(com)
         elif isinstance(message, msg.Hear):
             self.brain.on_hear(message)
         elif isinstance(message, msg.InitReply):

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from framework.server.core import RadioOut, Send, ServerCore
+from framework.server.sessions import format_address
 from framework.world.state import STOP
 from framework.server.endpoints import RECEIVE_BUFFER_BYTES
 
@@ -91,9 +92,14 @@ class LockstepServer:
             except OSError:
                 self.core.counters["client.send-failed"] += 1
 
-    def _drain(self) -> int:
-        """Handle every datagram already waiting; returns how many."""
+    def _drain(self, held: list | None = None) -> int:
+        """Handle every datagram already waiting; returns how many.
+
+        With ``held``, the replies (a ``say`` relayed as ``hear``, an error) are appended to it
+        as ``(sender, arrival, sends)`` instead of being sent: see :meth:`_flush`.
+        """
         handled = 0
+        core = self.core
         while True:
             try:
                 data, address = self.sock.recvfrom(MAX_DATAGRAM_BYTES)
@@ -101,10 +107,30 @@ class LockstepServer:
                 return handled
             except OSError:
                 # e.g. ICMP port unreachable reported for an earlier send on Linux: skip it
-                self.core.counters["client.receive-errors"] += 1
+                core.counters["client.receive-errors"] += 1
                 continue
             handled += 1
-            self._send(self.core.on_datagram(address, data, self.time))
+            outputs = core.on_datagram(address, data, self.time)
+            if held is None:
+                self._send(outputs)
+            elif outputs:
+                session = core.sessions.get(address)
+                sender = (0, session.team.value, session.number) if session is not None \
+                    else (1, format_address(address), 0)
+                held.append((sender, len(held), outputs))
+
+    def _flush(self, held: list) -> None:
+        """Send held replies ordered by sender (blue 1, 2, ..., yellow 1, ..., then unknown
+        addresses), each sender's in the order it sent them.
+
+        The clients of a frame answer in whatever order the computer runs them, so relaying
+        each ``say`` the moment it arrives would give a teammate two ``hear`` in a different
+        order from run to run. Held until the frame is collected and sent in this order, they
+        reach every teammate the same way in every run, before the next ``see``.
+        """
+        held.sort(key=lambda item: (item[0], item[1]))
+        for _, _, outputs in held:
+            self._send(outputs)
 
     def wait_for_clients(self, count: int, timeout_s: float) -> bool:
         """Serve ``init`` requests until ``count`` clients are connected or the time is up."""
@@ -155,7 +181,9 @@ class LockstepServer:
             self._send(core.on_referee(data, now, legacy))
         for data in vision:
             core.on_vision(data, now)
-        self._drain()
+        held: list = []
+        self._drain(held)  # what arrived between the frames, e.g. a say sent after its com
+        self._flush(held)
         self._send(core.on_frame(now))
         self._served_at = time.monotonic()  # the budget runs from the sees
 
@@ -174,12 +202,17 @@ class LockstepServer:
         deadline = started + self.budget_s
         late = self._late_in_a_row
         limit = self.late_limit
-        while not all(s.answered or late.get(s.session_id, 0) >= limit for s in core.sessions):
-            remaining = deadline - time.monotonic()
-            if remaining <= 0:
-                break
-            if self._selector.select(remaining):
-                self._drain()
+        held: list = []
+        try:
+            while not all(s.answered or late.get(s.session_id, 0) >= limit
+                          for s in core.sessions):
+                remaining = deadline - time.monotonic()
+                if remaining <= 0:
+                    break
+                if self._selector.select(remaining):
+                    self._drain(held)
+        finally:
+            self._flush(held)
         for session in core.sessions:
             if session.answered:
                 late.pop(session.session_id, None)

@@ -153,3 +153,50 @@ def test_work_while_waiting_runs_once_a_frame_after_the_sees_are_out():
             assert time.monotonic() - ran_at[-1] >= 0.04
         assert calls[1:] == [True] * 5 and len(ran_at) == 5
         sock.close()
+
+
+def _hears_at_robot_3(order):
+    """Robots 1 and 2 each say their role then com, in ``order``; robot 3 (a teammate) listens.
+    Returns what robot 3 received while the frame was collected, and the server's time."""
+    core = ServerCore(ServerConfig(), start_time=0.0)
+    with LockstepServer(core, budget_s=2.0) as server:
+        address = ("127.0.0.1", server.port)
+        socks = {}
+        for number in (1, 2, 3):
+            sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            sock.bind(("127.0.0.1", 0))
+            sock.settimeout(2.0)
+            sock.sendto(msg.Init(2, number, Team.BLUE, f"r{number}").encode(), address)
+            socks[number] = sock
+        assert server.wait_for_clients(3, timeout_s=5.0)
+        for sock in socks.values():  # the init replies and the geometry
+            sock.recvfrom(65535)
+            sock.recvfrom(65535)
+        server.serve()
+        for number in socks:
+            assert socks[number].recvfrom(65535)[0].startswith(b"(see")
+        socks[3].sendto(msg.Com(0.0, 0.0, 0.0).encode(), address)
+        for number in order:
+            socks[number].sendto(msg.Say(msg.Role(number, 0x010000 * number)).encode(), address)
+            socks[number].sendto(msg.Com(100.0, 0.0, 0.0).encode(), address)
+        time_s = server.time
+        server.collect()
+        socks[3].settimeout(0.5)
+        heard = []
+        while True:
+            try:
+                heard.append(socks[3].recvfrom(65535)[0])
+            except socket.timeout:
+                break
+        for sock in socks.values():
+            sock.close()
+    return heard, time_s
+
+
+def test_a_frames_says_reach_a_teammate_in_the_same_order_whoever_answered_first():
+    first, time_s = _hears_at_robot_3([2, 1])
+    second, _ = _hears_at_robot_3([1, 2])
+    assert first == second  # robot 2 spoke first in one run, robot 1 in the other
+    # by sender, each with this frame's time (written by hand from docs/protocol.md)
+    assert first == [b"(hear 0 1 (role 1 0x010000))", b"(hear 0 2 (role 2 0x020000))"]
+    assert time_s == 0.0
