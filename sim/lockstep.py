@@ -84,12 +84,12 @@ class LockstepMatch:
                 given.
         """
         out = self._simulate() if not self.pipelined or self._ahead is None else self._ahead
+        self._ahead = None  # taken: served now, whatever happens below
         self._serve(out)
         try:
             if while_waiting is not None:
                 while_waiting(out)
             if self.pipelined:
-                self._ahead = None
                 self._ahead = self._simulate()  # with the commands answered one frame ago
         finally:
             self._collect()  # even after an error: the server must not stay mid-frame

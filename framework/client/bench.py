@@ -21,6 +21,7 @@ from framework.client.engine import RobotBrain
 from framework.client.recording import FROM_CLIENT, Recording
 from framework.client.team import TeamSpec
 from framework.protocol import messages as msg
+from framework.protocol.errors import InputError
 from framework.server.synthetic import SyntheticScene
 from framework.world.field import field_by_name
 from framework.world.state import Team
@@ -86,63 +87,85 @@ def bench_client(spec: TeamSpec, frames: int = 3000, color: Team = Team.BLUE) ->
             "p99_ms": p99 * 1e3, "max_ms": durations[-1] * 1e3, "lines": lines}
 
 
-def _answers(datagrams) -> list[tuple[bytes, ...]]:
-    """The recorded client datagrams grouped by frame: what followed each ``see``."""
-    frames: list[list[bytes]] = []
-    seen_first = False
+def _frames(datagrams) -> list[tuple[bytes, tuple[bytes, ...]]]:
+    """The recording cut into frames: each ``see`` datagram with the ``say`` and ``com``
+    datagrams the client sent after it (read with the protocol's decoders, as the live client
+    and server read them). Server datagrams that are not a valid message are left out, as the
+    live client ignored them."""
+    frames: list[tuple[bytes, list[bytes]]] = []
     for direction, data in datagrams:
         if direction == FROM_CLIENT:
-            if seen_first and not data.startswith(b"(bye"):
-                frames[-1].append(data)
-        elif data.startswith(b"(see"):
-            seen_first = True
-            frames.append([])
-    return [tuple(frame) for frame in frames]
+            if frames:
+                try:
+                    message = msg.decode_client(data)
+                except InputError:
+                    continue
+                if isinstance(message, (msg.Com, msg.Say)):
+                    frames[-1][1].append(data)
+            continue
+        try:
+            message = msg.decode_server(data)
+        except InputError:
+            continue
+        if isinstance(message, msg.See):
+            frames.append((data, []))
+    return [(see, tuple(answer)) for see, answer in frames]
 
 
-def replay(recording: Recording, spec: TeamSpec) -> tuple[list[float], int, int]:
-    """Feed a recording's server datagrams to a fresh brain of ``spec``.
+def replay(recording: Recording, spec: TeamSpec) -> dict:
+    """Feed a recording's server datagrams to a fresh brain of ``spec``, in their order.
 
     Returns:
-        (the time of every ``see`` frame in seconds, the number of frames, how many of them
-        were answered differently from the recording).
+        ``durations`` (seconds, one per ``see``), ``frames``, ``differing`` (frames answered
+        otherwise than recorded) and ``unanswered`` (frames the recording has no answer for:
+        the client was stopped before it answered its last ``see``).
     """
     header = recording.header
     field = field_by_name(header["field"])
-    defend = {"auto": None, "positive": True, "negative": False}.get(header["defend"])
-    brain = RobotBrain(spec, Team(header["color"]), int(header["number"]), field,
-                       seed=int(header["seed"]), defend_positive=defend, tick_budget_s=None)
-    recorded = _answers(recording.datagrams)
-    durations, differ = [], 0
+    defend = {"auto": None, "positive": True, "negative": False}[header["defend"]]
+    brain = RobotBrain(spec, Team(header["color"]), header["number"], field,
+                       seed=header["seed"], defend_positive=defend, tick_budget_s=None)
+    frames = _frames(recording.datagrams)
+    durations, differing, unanswered = [], 0, 0
     for direction, data in recording.datagrams:
         if direction == FROM_CLIENT:
             continue
         started = time.perf_counter()
-        message = msg.decode_server(data)
+        try:
+            message = msg.decode_server(data)
+        except InputError:
+            continue  # the live client ignored it too
         if isinstance(message, msg.See):
             com, says = brain.on_see(message)
             answer = (*(say.encode() for say in says), com.encode())  # as the client sends
             durations.append(time.perf_counter() - started)
-            frame = len(durations) - 1
-            if frame >= len(recorded) or answer != recorded[frame]:
-                differ += 1
+            recorded = frames[len(durations) - 1][1]
+            if not recorded:
+                unanswered += 1
+            elif answer != recorded:
+                differing += 1
         elif isinstance(message, msg.Hear):
             brain.on_hear(message)
         elif isinstance(message, msg.Geometry):
             brain.on_geometry(message)
-    return durations, len(durations), differ
+    return {"durations": durations, "frames": len(durations), "differing": differing,
+            "unanswered": unanswered}
 
 
 def bench_replay(recordings: list[Recording], teams: dict[str, TeamSpec],
                  team: str | None = None) -> dict:
-    """Time the replay of every recording; ``team`` overrides the recorded team if given."""
-    durations, frames, differ = [], 0, 0
+    """Time the replay of every recording; ``team`` overrides the recorded team if given.
+
+    Raises:
+        ValueError: if the recordings hold no ``see`` at all.
+    """
+    durations, frames, differing, unanswered = [], 0, 0, 0
     for recording in recordings:
-        spec = teams[team or recording.header["team"]]
-        times, count, wrong = replay(recording, spec)
-        durations += times
-        frames += count
-        differ += wrong
+        result = replay(recording, teams[team or recording.header["team"]])
+        durations += result["durations"]
+        frames += result["frames"]
+        differing += result["differing"]
+        unanswered += result["unanswered"]
     if not durations:
         raise ValueError("the recordings hold no see: record a client that took part in a "
                          "match")
@@ -150,14 +173,17 @@ def bench_replay(recordings: list[Recording], teams: dict[str, TeamSpec],
     median = statistics.median(durations)
     p99 = durations[min(len(durations) - 1, int(0.99 * len(durations)))]
     names = sorted({team or r.header["team"] for r in recordings})
+    compared = frames - unanswered
     lines = [f"client decision cost, replayed: {len(recordings)} recording(s), team(s) "
              f"{', '.join(names)}, {frames} frames (decode see + four layers + encode com):",
              f"  median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms, max "
              f"{durations[-1] * 1e3:.3f} ms per frame; the frame period is "
              f"{FRAME_S * 1e3:.1f} ms",
-             f"  answered as recorded in {frames - differ} of {frames} frames"
-             + ("" if not differ else " (a role that draws on the clock, a CPU budget that "
-                                      "ran out live, or another team)")]
-    return {"teams": names, "frames": frames, "differing_frames": differ,
-            "median_ms": median * 1e3, "p99_ms": p99 * 1e3, "max_ms": durations[-1] * 1e3,
-            "lines": lines}
+             f"  answered as recorded in {compared - differing} of {compared} frames"
+             + ("" if not differing else " (a role that draws on the clock, a CPU budget that "
+                                         "ran out live, or another team)")
+             + (f"; {unanswered} frame(s) had no recorded answer (the client stopped)"
+                if unanswered else "")]
+    return {"teams": names, "frames": frames, "differing_frames": differing,
+            "unanswered_frames": unanswered, "median_ms": median * 1e3, "p99_ms": p99 * 1e3,
+            "max_ms": durations[-1] * 1e3, "lines": lines}

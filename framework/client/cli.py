@@ -164,9 +164,11 @@ def run_client(args: argparse.Namespace) -> int:
     recorder = None
     if args.record:
         from framework.client.recording import Recorder
+        from framework.client.team import NAMED_TEAMS
         try:
             recorder = Recorder(args.record, {
-                "color": color.value, "number": args.number, "team": str(args.team),
+                "color": color.value, "number": args.number,
+                "team": args.team if args.team in NAMED_TEAMS else str(spec.path),
                 "seed": args.seed, "field": args.field, "defend": args.defend,
                 "protocol": args.protocol})
         except OSError as error:
@@ -262,12 +264,25 @@ def run_bench(args: argparse.Namespace) -> int:
         except (RecordingError, OSError) as error:
             print(f"kickoff bench client: {error}", file=sys.stderr)
             return 2
+        from framework.client.team import NAMED_TEAMS
+        if args.team is None:
+            for recording in recordings:
+                if recording.header["team"] not in NAMED_TEAMS:
+                    # A file must not choose which code runs: it may come from anyone.
+                    print(f"kickoff bench client: {recording.path} was recorded with the team "
+                          f"{recording.header['team']}; replaying runs a team's code, so name "
+                          f"it yourself: --team PATH", file=sys.stderr)
+                    return 2
         teams = {}
-        for team in {args.team or recording.header["team"] for recording in recordings}:
+        for team in sorted({args.team or recording.header["team"] for recording in recordings}):
             teams[team] = _resolve(team)
             if teams[team] is None:
                 return 2
-        figures = bench_replay(recordings, teams, args.team)
+        try:
+            figures = bench_replay(recordings, teams, args.team)
+        except ValueError as error:
+            print(f"kickoff bench client: {error}", file=sys.stderr)
+            return 2
     else:
         spec = _resolve(args.team or "solutions")
         if spec is None:

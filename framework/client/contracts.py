@@ -100,7 +100,7 @@ class Role:
 
     def say_pass(self, receiver: int, wait_at: Vec2, target: Vec2, wait_s: float = 3.0) -> None:
         """Tell teammate ``receiver`` to wait ``wait_s`` s at ``wait_at`` for a ball kicked to
-        ``target`` (our frame, m). Sent as ``(say (pass ...))`` after this frame's command."""
+        ``target`` (our frame, m). Sent as ``(say (pass ...))`` just before this frame's command."""
         self._outbox.append(OutgoingPass(receiver, float(wait_s), wait_at, target))
 
     def take_outbox(self) -> list[OutgoingPass]:

@@ -47,12 +47,16 @@ class Recorder:
     """
 
     def __init__(self, path: str | Path, header: dict) -> None:
-        missing = [name for name in HEADER_FIELDS if name not in header]
-        if missing:
-            raise ValueError(f"a recording header needs {', '.join(missing)}")
+        problem = _header_problem(header)
+        if problem:
+            raise ValueError(f"a recording header {problem}")
+        line = json.dumps(header, sort_keys=True).encode()
+        if len(line) >= MAX_HEADER_BYTES:
+            raise ValueError(f"a recording header is at most {MAX_HEADER_BYTES} bytes "
+                             f"(a shorter team path?)")
         self.path = Path(path)
         self._file: BinaryIO = open(self.path, "wb")
-        self._file.write(MAGIC + json.dumps(header, sort_keys=True).encode() + b"\n")
+        self._file.write(MAGIC + line + b"\n")
 
     def write(self, direction: bytes, data: bytes) -> None:
         """One datagram, ``FROM_SERVER`` or ``FROM_CLIENT``."""
@@ -78,6 +82,35 @@ class Recording:
     datagrams: tuple[tuple[bytes, bytes], ...]
 
 
+def _header_problem(header: object) -> str | None:
+    """What is wrong with a header (a phrase to follow "the settings"), or None."""
+    from framework.world.field import FIELD_NAMES, field_by_name
+    from framework.world.state import Team
+
+    if not isinstance(header, dict):
+        return "must be a JSON object"
+    missing = [name for name in HEADER_FIELDS if name not in header]
+    if missing:
+        return f"must name {', '.join(HEADER_FIELDS)} (missing: {', '.join(missing)})"
+    colors = [team.value for team in Team]
+    if header["color"] not in colors:
+        return f"have color {header['color']!r}; it must be one of {', '.join(colors)}"
+    if header["field"] not in FIELD_NAMES:
+        return f"have field {header['field']!r}; it must be one of {', '.join(FIELD_NAMES)}"
+    number, limit = header["number"], field_by_name(header["field"]).robots_per_team
+    if type(number) is not int or not 1 <= number <= limit:
+        return f"have number {number!r}; it must be a RoboNum 1-{limit}"
+    if type(header["seed"]) is not int:
+        return f"have seed {header['seed']!r}; it must be a whole number"
+    if not isinstance(header["team"], str) or not header["team"]:
+        return f"have team {header['team']!r}; it must be a team's name or folder"
+    if header["defend"] not in ("auto", "positive", "negative"):
+        return f"have defend {header['defend']!r}; it must be auto, positive or negative"
+    if header["protocol"] not in (1, 2) or type(header["protocol"]) is not int:
+        return f"have protocol {header['protocol']!r}; it must be 1 or 2"
+    return None
+
+
 def read_recording(path: str | Path) -> Recording:
     """Read a file written by :class:`Recorder`.
 
@@ -99,12 +132,12 @@ def read_recording(path: str | Path) -> Recording:
         raise RecordingError(f"{path}: byte {len(MAGIC)}: expected a line of JSON settings")
     try:
         header = json.loads(data[len(MAGIC):end])
-    except ValueError as error:
+    except (ValueError, RecursionError) as error:
         raise RecordingError(f"{path}: byte {len(MAGIC)}: the settings line is not JSON "
-                             f"({error})") from None
-    if not isinstance(header, dict) or any(name not in header for name in HEADER_FIELDS):
-        raise RecordingError(f"{path}: byte {len(MAGIC)}: the settings must name "
-                             f"{', '.join(HEADER_FIELDS)}")
+                             f"({type(error).__name__})") from None
+    problem = _header_problem(header)
+    if problem:
+        raise RecordingError(f"{path}: byte {len(MAGIC)}: the settings {problem}")
     datagrams = []
     offset = end + 1
     while offset + 5 <= len(data):

@@ -95,6 +95,9 @@ class MatchConfig:
                              f"time in seconds, e.g. 60")
         if not self.budget_s > 0:
             raise ValueError("MatchConfig.budget_s must be > 0 seconds")
+        if self.record_clients and self.client_command is not kickoff_client_command:
+            raise ValueError("MatchConfig.record_clients works with the default client command "
+                             "only (it adds kickoff client's --record option)")
 
 
 @dataclass

@@ -293,15 +293,21 @@ class ServerCore:
                 f"or wait until that client says (bye) or falls silent for "
                 f"{self.config.client_timeout_s:g} s")
         kind = "connected"
+        carried = None
         if previous is not None:
             if previous.robot == (init.team, init.number):
                 kind = "reconnected"
+                # The same program asking again (it missed our reply): this frame's answer
+                # and command stay its own, so a lockstep frame still waits for its com.
+                carried = (previous.command, previous.answered)
             else:
                 self.sessions.record(time_s, "replaced", previous,
                                      f"the client asked for {init.team.value} {init.number}")
             self.sessions.close(previous)
         session = self.sessions.open(address, init.team, init.number, init.name, init.version,
                                      now)
+        if carried is not None:
+            session.command, session.answered = carried
         self.sessions.record(time_s, kind, session)
         self.counters["client.init"] += 1
         replies = [Send(address, msg.InitReply(init.version, init.number).encode())]

@@ -56,10 +56,24 @@ def test_a_recording_cut_short_keeps_its_complete_datagrams(tmp_path):
     assert read_recording(path).datagrams == ((b"S", b"(see 1.0)"),)
 
 
+def _header(**changes) -> bytes:
+    return json.dumps({**HEADER, **changes}).encode()
+
+
 @pytest.mark.parametrize("content, message", [
     (b"(see 0.0)", "not a client recording"),
     (MAGIC + b"{not json\n", "is not JSON"),
+    (MAGIC + b"[" * 2000 + b"\n", "is not JSON"),
+    (MAGIC + b"[1, 2]\n", "must be a JSON object"),
     (MAGIC + b'{"color": "blue"}\n', "must name color, number, team"),
+    (MAGIC + _header(number="abc") + b"\n", "have number 'abc'; it must be a RoboNum 1-5"),
+    (MAGIC + _header(number=9) + b"\n", "RoboNum 1-5"),
+    (MAGIC + _header(color="red") + b"\n", "have color 'red'"),
+    (MAGIC + _header(field="moon") + b"\n", "have field 'moon'"),
+    (MAGIC + _header(seed=None) + b"\n", "have seed None"),
+    (MAGIC + _header(team=["x"]) + b"\n", "have team"),
+    (MAGIC + _header(defend="sideways") + b"\n", "have defend 'sideways'"),
+    (MAGIC + _header(protocol=3) + b"\n", "have protocol 3"),
     (MAGIC + json.dumps(HEADER).encode() + b"\nX\x01\x00\x00\x00a", "byte "),
     (MAGIC + json.dumps(HEADER).encode() + b"\nS\xff\xff\xff\x7fa", "cannot be"),
 ])
@@ -79,6 +93,33 @@ def test_the_bench_command_names_a_bad_recording_and_exits_2(tmp_path):
                           timeout=60)
     assert done.returncode == 2
     assert "not a client recording" in done.stderr and str(path) in done.stderr
+
+
+def test_a_replay_does_not_run_a_team_folder_the_file_names(tmp_path):
+    path = tmp_path / "robot.rec"
+    recorder = Recorder(path, {**HEADER, "team": str(tmp_path / "someone-elses-team")})
+    recorder.write(FROM_SERVER, b"(see 0 (RS 1))")
+    recorder.close()
+    done = subprocess.run([sys.executable, "-m", "framework.cli", "bench", "client", "--replay",
+                           str(path)], cwd=REPOSITORY, capture_output=True, text=True,
+                          timeout=60)
+    assert done.returncode == 2
+    assert "name it yourself: --team PATH" in done.stderr
+
+
+def test_a_replay_skips_what_the_client_ignored_and_reports_an_unanswered_see(tmp_path):
+    path = tmp_path / "robot.rec"
+    recorder = Recorder(path, HEADER)
+    recorder.write(FROM_SERVER, b"(see 0 (RS 1))")
+    recorder.write(FROM_CLIENT, b"(com (0 0 0 0 0 0))")  # the stop a client sends
+    recorder.write(FROM_SERVER, b"(garbage")  # the live client ignored it: so does the replay
+    recorder.write(FROM_SERVER, b"(see 0.017 (RS 1))")  # stopped before it answered
+    recorder.close()
+    figures = bench_replay([read_recording(path)], {"solutions": resolve_team("solutions")})
+    assert figures["frames"] == 2
+    assert figures["unanswered_frames"] == 1
+    assert figures["differing_frames"] == 0  # robot 2 is not seen: it stands still, as recorded
+    assert "1 frame(s) had no recorded answer" in figures["lines"][-1]
 
 
 def test_a_recorded_reference_client_replays_to_the_same_answers(tmp_path):
@@ -122,7 +163,10 @@ def test_a_recorded_reference_client_replays_to_the_same_answers(tmp_path):
 
 
 
-def test_a_match_records_its_clients_only_into_a_folder():
+def test_a_match_records_its_clients_only_into_a_folder_with_the_default_client():
     from framework.grading.match import MatchConfig, play_match
     with pytest.raises(ValueError, match="needs an output folder"):
         play_match(MatchConfig(blue="baseline", yellow="baseline", record_clients=True))
+    with pytest.raises(ValueError, match="default client command only"):
+        MatchConfig(blue="baseline", yellow="baseline", record_clients=True,
+                    client_command=lambda *args: ["true"])

@@ -106,3 +106,22 @@ def test_the_match_bench_accounts_for_every_process(tmp_path):
     assert math.isclose(doc["realtime_bound"],
                         (1000 / 60) / (doc["total_cpu_ms_per_frame"] / doc["cores"]))
     assert 0 < doc["realtime_factor"] and doc["setup_s"] > 0 and doc["late_answers"] == 0
+
+
+def test_a_match_with_recorded_clients_replays_answer_for_answer(tmp_path):
+    from framework.client.bench import bench_replay
+    from framework.client.recording import read_recording
+    from framework.client.team import resolve_team
+
+    config = MatchConfig(blue="baseline", yellow="baseline", seed=3, duration_s=1.0,
+                         record_clients=True)
+    result = play_match(config, tmp_path)
+    files = sorted((tmp_path / "clients").glob("*.rec"))
+    assert [f.name for f in files] == [f"{c}-{n}.rec" for c in ("blue", "yellow")
+                                       for n in range(1, 6)]
+    recordings = [read_recording(f) for f in files]
+    figures = bench_replay(recordings, {"baseline": resolve_team("baseline")})
+    # every frame served after the warm-up, plus the warm-up's 30 (the first frame, served
+    # again while the clients start), for each of the ten robots
+    assert figures["frames"] == 10 * (result.frames + 30 - 1)
+    assert figures["differing_frames"] == 0 and figures["unanswered_frames"] == 0

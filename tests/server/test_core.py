@@ -83,6 +83,19 @@ def test_init_again_from_the_same_socket_reconnects_or_switches_robot(core):
     assert core.sessions.owner(Team.BLUE, 4).address == A
 
 
+def test_a_reconnect_keeps_the_frames_answer_and_command(core):
+    core.on_datagram(A, init(number=1), 0.0)
+    core.on_datagram(A, b"(com (1000 0 0))", 0.01)
+    core.on_frame(0.02)  # a see went out: the session owes this frame's com
+    assert core.sessions.owner(Team.BLUE, 1).answered is False
+    core.on_datagram(A, init(number=1), 0.03)  # it missed our init reply and asks again
+    session = core.sessions.owner(Team.BLUE, 1)
+    assert session.answered is False  # lockstep still waits for its com this frame
+    assert radio_command(core, Team.BLUE, 1).speed_mps == pytest.approx(1.008)  # 63 x 16 mm/s
+    core.on_datagram(A, b"(com (0 0 0))", 0.04)
+    assert core.sessions.owner(Team.BLUE, 1).answered is True
+
+
 def test_robot_numbers_beyond_the_field_are_refused(core):
     assert core.on_datagram(A, init(number=6), 0.0) == []
     refusal = core.on_datagram(A, init(version=2, number=6), 0.0)

@@ -134,16 +134,23 @@ def test_the_server_refuses_a_frame_served_twice_or_collected_unserved():
 def test_an_error_while_the_clients_decide_does_not_leave_the_server_mid_frame():
     sim = Simulator(SimConfig(referee=None), seed=1)
     core = ServerCore(ServerConfig(field=sim.field), start_time=0.0)
+    served = []
 
-    def broken(out):
-        raise ZeroDivisionError("statistics")
+    def record(out):
+        served.append(out.frame)
+        if len(served) == 3:
+            raise ZeroDivisionError("statistics")
 
     with LockstepServer(core, budget_s=0.1) as server:
         match = LockstepMatch(sim, server, pipelined=True)
+        match.step(record)
+        match.step(record)
         with pytest.raises(ZeroDivisionError):
-            match.step(broken)
-        match.step()  # serves the next frame normally: the broken one was collected
-        assert server.stats.steps == 2
+            match.step(record)
+        match.step(record)  # serves the next frame normally: the broken one was collected
+        match.step(record)
+        assert server.stats.steps == 5
+    assert served == [0, 1, 2, 3, 4]  # no frame served twice, none skipped
 
 
 def test_finish_serves_the_frame_simulated_ahead_and_only_that():
