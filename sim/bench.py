@@ -7,8 +7,10 @@ Two figures, each the median of several repeats (these machines are noisy):
 * the whole stack in lockstep: simulator + server core + 10 client processes on loopback that
   answer every ``see`` with a constant ``com`` (:mod:`sim.loadclients`).
 
-The real-time factor is simulated time divided by wall time. With ``--profile`` it also prints
-the functions that dominate the cost of the first figure.
+The real-time factor is simulated time divided by wall time. With the whole-stack figure comes
+the frame's split between the simulator and the rest, and what the socket traffic alone costs
+(:func:`transport_floor_ms`). With ``--profile`` it also prints the functions that dominate the
+cost of the first figure.
 """
 
 from __future__ import annotations
@@ -105,6 +107,70 @@ def stack_factor(seconds: float, seed: int, controller: str = "firmware"
             clients.wait(timeout=10)
 
 
+FLOOR_SEE = b"(see " + b"0" * 380 + b")"
+"""A stand-in ``see`` for :func:`transport_floor_ms`: as long as a real one (387 bytes)."""
+
+
+def transport_floor_ms(frames: int = 1200) -> float:
+    """Wall time (ms) per frame of the whole stack's socket traffic alone.
+
+    A bare loop, no server: ten ``see``-sized datagrams out to the same load-client process as
+    the whole-stack figure (:mod:`sim.loadclients`), and its ten answers back, per frame. What
+    the whole stack pays for its 20 datagrams a frame before any simulating, filtering or
+    decoding; the median of three runs of ``frames`` frames.
+    """
+    import selectors
+    import socket
+
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sock.setblocking(False)
+    selector = selectors.DefaultSelector()
+    selector.register(sock, selectors.EVENT_READ)
+    clients = subprocess.Popen(
+        [sys.executable, "-m", "sim.loadclients", str(sock.getsockname()[1]), "10"],
+        stdout=subprocess.DEVNULL)
+    try:
+        addresses: set = set()
+        deadline = time.monotonic() + 30.0
+        while len(addresses) < 10:  # their init datagrams tell where they are
+            if time.monotonic() > deadline:
+                raise RuntimeError("the 10 load clients did not start within 30 s")
+            selector.select(0.1)
+            try:
+                addresses.add(sock.recvfrom(65535)[1])
+            except BlockingIOError:
+                pass
+
+        def frame() -> None:
+            for address in addresses:
+                sock.sendto(FLOOR_SEE, address)
+            answered = 0
+            while answered < 10:
+                selector.select(1.0)
+                while True:
+                    try:
+                        sock.recvfrom(65535)
+                    except BlockingIOError:
+                        break
+                    answered += 1
+
+        for _ in range(200):
+            frame()  # warm-up
+        runs = []
+        for _ in range(3):
+            started = time.perf_counter()
+            for _ in range(frames):
+                frame()
+            runs.append((time.perf_counter() - started) / frames * 1e3)
+        return statistics.median(runs)
+    finally:
+        clients.terminate()
+        clients.wait(timeout=10)
+        selector.close()
+        sock.close()
+
+
 def profile_top(seconds: float, seed: int, controller: str, rows: int = 12) -> str:
     """The functions that dominate the simulator's own cost (cProfile, by internal time)."""
     profiler = cProfile.Profile()
@@ -169,6 +235,10 @@ def run_sim_bench(args: argparse.Namespace) -> int:
               f"late answers {results['stack_late_answers']}")
         print(f"  per frame, one after the other: the simulator {split['simulator_ms']:.3f} ms, "
               f"the server and the clients {split['server_and_clients_ms']:.3f} ms")
+        floor = transport_floor_ms()
+        results["transport_floor_ms"] = floor
+        print(f"  of which the 20 datagrams alone (10 sees out, 10 coms back, a bare loop "
+              f"and the same load clients) {floor:.3f} ms")
     if args.profile:
         text = profile_top(min(args.seconds, 5.0), 0, args.controller)
         results["profile"] = text

@@ -24,6 +24,8 @@ def test_bench_sim_reports_every_figure_and_the_split_adds_up(tmp_path):
     frame_ms = 1000.0 / 60.0 / figures["stack_factor_median"]
     total = split["simulator_ms"] + split["server_and_clients_ms"]
     assert abs(total - frame_ms) < 0.02 * frame_ms
+    # the socket traffic alone is a part of the server-and-clients share, not more than it
+    assert 0 < figures["transport_floor_ms"] < split["server_and_clients_ms"]
     assert "the server and the clients" in result.stdout
     assert len(figures["cpus"]) == 1 and "on one core" in result.stdout
 
