@@ -206,6 +206,7 @@ def run_sim_bench(args: argparse.Namespace) -> int:
         print(f"on one core (CPU {results['cpus'][0]}), the load clients too")
     print(f"physics + control law, 5 vs 5, {args.seconds:g} s simulated, "
           f"controller {args.controller} ...")
+    physics_factor(1.0, 0, args.controller)  # warm-up, not counted: the first run is slower
     physics = [physics_factor(args.seconds, seed, args.controller)
                for seed in range(args.repeats)]
     results["physics_factor_median"] = statistics.median(physics)
@@ -257,8 +258,8 @@ def add_bench_parser(targets) -> None:
         "sim", help="real-time factor of the simulator, alone and with the whole stack")
     bench.add_argument("--seconds", type=float, default=10.0,
                        help="simulated seconds per run (default 10)")
-    bench.add_argument("--repeats", type=int, default=3,
-                       help="runs per figure; the median is reported (default 3)")
+    bench.add_argument("--repeats", type=int, default=5,
+                       help="runs per figure; the median is reported (default 5)")
     bench.add_argument("--controller", choices=("numpy", "firmware"), default="firmware",
                        help="the robots' control law: the numpy model or the C firmware")
     bench.add_argument("--no-stack", dest="stack", action="store_false",
