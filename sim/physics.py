@@ -863,26 +863,16 @@ class PhysicsWorld:
     def _wall_robot_contact(self, arbiter: pymunk.Arbiter,
                             box: tuple[float, float, float, float], index: int) -> None:
         """A wall box (shape a) and robot ``index`` (shape b): the circle's contact if the
-        robot meets the box with its arc (see above).
-
-        :meth:`_arc_normal` written out, since this runs every step for every robot that
-        leans on a wall.
-        """
+        robot meets the box with its arc (see above)."""
         x0, y0, x1, y1 = box
-        handle = self._robot_bodies[index]._body
-        centre = _cp.cpBodyGetPosition(handle)
-        cx, cy = centre.x, centre.y
+        body = self._robot_bodies[index]
+        cx, cy = body.position
         px, py = min(max(cx, x0), x1), min(max(cy, y0), y1)  # the box's point nearest the centre
-        dx, dy = cx - px, cy - py
-        distance = math.hypot(dx, dy)
-        if distance < 1e-9:
-            return  # the centre inside the box: only Chipmunk can push it out
-        nx, ny = dx / distance, dy / distance  # from the wall to the robot
-        angle = _cp.cpBodyGetAngle(handle)
-        if -(nx * math.cos(angle) + ny * math.sin(angle)) >= self._cos_front_half_angle:
-            return  # it touches with its flat front or a front corner
-        radius = self._hull_radius
-        self._set_contact(arbiter, nx, ny, px, py, cx - radius * nx, cy - radius * ny)
+        normal = self._arc_normal(px, py, cx, cy, body.angle)
+        if normal is not None:  # from the wall to the robot
+            nx, ny = normal
+            radius = self._hull_radius
+            self._set_contact(arbiter, nx, ny, px, py, cx - radius * nx, cy - radius * ny)
 
     def _robot_robot_contact(self, arbiter: pymunk.Arbiter, index_a: int, index_b: int) -> None:
         """Robots ``index_a`` (shape a) and ``index_b`` (shape b): the circle's contact if
