@@ -85,14 +85,7 @@ class LockstepMatch:
         """
         out = self._simulate() if not self.pipelined or self._ahead is None else self._ahead
         self._ahead = None  # taken: served now, whatever happens below
-        self._serve(out)
-        try:
-            if while_waiting is not None:
-                while_waiting(out)
-            if self.pipelined:
-                self._ahead = self._simulate()  # with the commands answered one frame ago
-        finally:
-            self._collect()  # even after an error: the server must not stay mid-frame
+        self._play(out, while_waiting, simulate_ahead=self.pipelined)
         return out
 
     def finish(self, while_waiting: Callable[[FrameOutput], None] | None = None
@@ -105,27 +98,29 @@ class LockstepMatch:
         Returns that frame, or None when nothing is ahead (a plain match, or finished already).
         """
         out, self._ahead = self._ahead, None
-        if out is None:
-            return None
-        self._serve(out)
+        if out is not None:
+            self._play(out, while_waiting, simulate_ahead=False)
+        return out
+
+    def _play(self, out: FrameOutput, while_waiting: Callable[[FrameOutput], None] | None,
+              simulate_ahead: bool) -> None:
+        """Serve ``out``, run ``while_waiting`` (and simulate the next frame) while the clients
+        decide, and collect their radio packets, even after an error: the server must never
+        be left mid-frame."""
+        self.server.serve(list(out.vision), [(packet, False) for packet in out.referee])
         try:
             if while_waiting is not None:
                 while_waiting(out)
+            if simulate_ahead:
+                self._ahead = self._simulate()  # with the commands answered one frame ago
         finally:
-            self._collect()
-        return out
+            self._radio = [(packet.team, packet.data) for packet in self.server.collect()]
 
     def _simulate(self) -> FrameOutput:
         started = time.perf_counter()
         out = self.sim.step(self._radio)
         self.simulator_wall_s += time.perf_counter() - started
         return out
-
-    def _serve(self, out: FrameOutput) -> None:
-        self.server.serve(list(out.vision), [(packet, False) for packet in out.referee])
-
-    def _collect(self) -> None:
-        self._radio = [(packet.team, packet.data) for packet in self.server.collect()]
 
     def run(self, frames: int) -> FrameOutput | None:
         """Run ``frames`` frames; returns the last frame's output (None if ``frames`` is 0)."""
