@@ -20,6 +20,7 @@ import time
 from framework.client.engine import RobotBrain
 from framework.client.recording import FROM_CLIENT, Recording
 from framework.client.team import TeamSpec
+from framework.client.world import DEFEND_SIDES
 from framework.protocol import messages as msg
 from framework.protocol.errors import InputError
 from framework.server.synthetic import SyntheticScene
@@ -87,33 +88,20 @@ def bench_client(spec: TeamSpec, frames: int = 3000, color: Team = Team.BLUE) ->
             "p99_ms": p99 * 1e3, "max_ms": durations[-1] * 1e3, "lines": lines}
 
 
-def _frames(datagrams) -> list[tuple[bytes, tuple[bytes, ...]]]:
-    """The recording cut into frames: each ``see`` datagram with the ``say`` and ``com``
-    datagrams the client sent after it (read with the protocol's decoders, as the live client
-    and server read them). Server datagrams that are not a valid message are left out, as the
-    live client ignored them."""
-    frames: list[tuple[bytes, list[bytes]]] = []
-    for direction, data in datagrams:
-        if direction == FROM_CLIENT:
-            if frames:
-                try:
-                    message = msg.decode_client(data)
-                except InputError:
-                    continue
-                if isinstance(message, (msg.Com, msg.Say)):
-                    frames[-1][1].append(data)
-            continue
-        try:
-            message = msg.decode_server(data)
-        except InputError:
-            continue
-        if isinstance(message, msg.See):
-            frames.append((data, []))
-    return [(see, tuple(answer)) for see, answer in frames]
+def _is_answer(data: bytes) -> bool:
+    """True for a client datagram that is part of a frame's answer: a ``com`` or a ``say``."""
+    try:
+        return isinstance(msg.decode_client(data), (msg.Com, msg.Say))
+    except InputError:
+        return False
 
 
 def replay(recording: Recording, spec: TeamSpec) -> dict:
     """Feed a recording's server datagrams to a fresh brain of ``spec``, in their order.
+
+    Each ``see`` is timed and answered; the recording's own answer to it is what the client
+    sent after it (its ``say`` and ``com`` datagrams) until the next ``see``. Server datagrams
+    that are not a valid message are skipped, as the live client ignored them.
 
     Returns:
         ``durations`` (seconds, one per ``see``), ``frames``, ``differing`` (frames answered
@@ -121,14 +109,16 @@ def replay(recording: Recording, spec: TeamSpec) -> dict:
         the client was stopped before it answered its last ``see``).
     """
     header = recording.header
-    field = field_by_name(header["field"])
-    defend = {"auto": None, "positive": True, "negative": False}[header["defend"]]
-    brain = RobotBrain(spec, Team(header["color"]), header["number"], field,
-                       seed=header["seed"], defend_positive=defend, tick_budget_s=None)
-    frames = _frames(recording.datagrams)
-    durations, differing, unanswered = [], 0, 0
+    brain = RobotBrain(spec, Team(header["color"]), header["number"],
+                       field_by_name(header["field"]), seed=header["seed"],
+                       defend_positive=DEFEND_SIDES[header["defend"]], tick_budget_s=None)
+    durations: list[float] = []
+    answers: list[tuple[bytes, ...]] = []   # ours, one per see
+    recorded: list[list[bytes]] = []        # the recording's, one per see
     for direction, data in recording.datagrams:
         if direction == FROM_CLIENT:
+            if recorded and _is_answer(data):
+                recorded[-1].append(data)
             continue
         started = time.perf_counter()
         try:
@@ -137,17 +127,16 @@ def replay(recording: Recording, spec: TeamSpec) -> dict:
             continue  # the live client ignored it too
         if isinstance(message, msg.See):
             com, says = brain.on_see(message)
-            answer = (*(say.encode() for say in says), com.encode())  # as the client sends
+            answers.append((*(say.encode() for say in says), com.encode()))  # as it sends
             durations.append(time.perf_counter() - started)
-            recorded = frames[len(durations) - 1][1]
-            if not recorded:
-                unanswered += 1
-            elif answer != recorded:
-                differing += 1
+            recorded.append([])
         elif isinstance(message, msg.Hear):
             brain.on_hear(message)
         elif isinstance(message, msg.Geometry):
             brain.on_geometry(message)
+    unanswered = sum(1 for theirs in recorded if not theirs)
+    differing = sum(1 for ours, theirs in zip(answers, recorded)
+                    if theirs and ours != tuple(theirs))
     return {"durations": durations, "frames": len(durations), "differing": differing,
             "unanswered": unanswered}
 

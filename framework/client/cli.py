@@ -52,7 +52,7 @@ def _budget(text: str) -> float:
 
 def _add_common(parser: argparse.ArgumentParser) -> None:
     from framework.client.engine import DEFAULT_TICK_BUDGET_S
-
+    from framework.client.world import DEFEND_SIDES
     from framework.world.field import FIELD_NAMES
     parser.add_argument("--team", required=True, metavar="PATH",
                         help="the team: a folder with team.toml, or solutions, exercises, "
@@ -65,7 +65,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
                         help="protocol version (default 2: velocities, geometry, referee state)")
     parser.add_argument("--field", choices=FIELD_NAMES, default="ssl2010",
                         help="field geometry until the server sends its own (default ssl2010)")
-    parser.add_argument("--defend", choices=("auto", "positive", "negative"), default="auto",
+    parser.add_argument("--defend", choices=tuple(DEFEND_SIDES), default="auto",
                         help="the end of the real field we defend: +x, -x, or auto (the game "
                              "controller's word in protocol 2, else guessed from where our "
                              "robots stand); default auto")
@@ -129,10 +129,6 @@ def register(commands, bench_targets) -> None:
     bench.set_defaults(run=run_bench)
 
 
-def _defend(text: str) -> bool | None:
-    return {"auto": None, "positive": True, "negative": False}[text]
-
-
 def _resolve(team: str):
     from framework.client.team import TeamError, resolve_team
     try:
@@ -146,6 +142,7 @@ def run_client(args: argparse.Namespace) -> int:
     """``kickoff client``: one robot until stopped, the duration, or the server goes away."""
     from framework.client.connection import ClientConnection
     from framework.client.engine import RobotBrain
+    from framework.client.world import DEFEND_SIDES
     from framework.world.field import field_by_name
 
     spec = _resolve(args.team)
@@ -158,7 +155,7 @@ def run_client(args: argparse.Namespace) -> int:
         return 2
     color = Team(args.color)
     brain = RobotBrain(spec, color, args.number, field, seed=args.seed,
-                       defend_positive=_defend(args.defend),
+                       defend_positive=DEFEND_SIDES[args.defend],
                        tick_budget_s=args.tick_budget or None)
     name = f"{spec.package[-20:]}-{color.letter}{args.number}".replace("_", "-")
     recorder = None

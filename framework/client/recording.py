@@ -84,6 +84,7 @@ class Recording:
 
 def _header_problem(header: object) -> str | None:
     """What is wrong with a header (a phrase to follow "the settings"), or None."""
+    from framework.client.world import DEFEND_SIDES
     from framework.world.field import FIELD_NAMES, field_by_name
     from framework.world.state import Team
 
@@ -104,8 +105,8 @@ def _header_problem(header: object) -> str | None:
         return f"have seed {header['seed']!r}; it must be a whole number"
     if not isinstance(header["team"], str) or not header["team"]:
         return f"have team {header['team']!r}; it must be a team's name or folder"
-    if header["defend"] not in ("auto", "positive", "negative"):
-        return f"have defend {header['defend']!r}; it must be auto, positive or negative"
+    if header["defend"] not in DEFEND_SIDES:
+        return f"have defend {header['defend']!r}; it must be {', '.join(DEFEND_SIDES)}"
     if header["protocol"] not in (1, 2) or type(header["protocol"]) is not int:
         return f"have protocol {header['protocol']!r}; it must be 1 or 2"
     return None

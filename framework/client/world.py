@@ -199,6 +199,11 @@ def command_to_com(command: Command, heading_rad: float) -> msg.Com:
                    1 if command.kick else 0, command.kick_power, command.dribble)
 
 
+DEFEND_SIDES: dict[str, bool | None] = {"auto": None, "positive": True, "negative": False}
+"""The words for the end a client defends (``kickoff client --defend``, a recording's settings)
+and the :class:`WorldModel` ``defend_positive`` each stands for."""
+
+
 class WorldModel:
     """Turns ``see`` and ``hear`` messages into :class:`World` values for one client.
 
