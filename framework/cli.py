@@ -112,6 +112,24 @@ def set_rt_priority(value: int, program: str) -> bool:
     return True
 
 
+def run_as_batch_work(pid: int = 0) -> bool:
+    """Put process ``pid`` (0: this one) in Linux's batch class (SCHED_BATCH); False if the
+    system has none or refuses, and then the process simply runs as before.
+
+    A batch process that becomes ready (a datagram woke it) does not take the CPU from the
+    process running there; it waits its turn. Lockstep clients are batch work: the match
+    process, which they all wait for, then keeps its CPU while it sends them their ``see``.
+    Processes the batch process starts later inherit the class.
+    """
+    if not hasattr(os, "SCHED_BATCH"):
+        return False
+    try:
+        os.sched_setscheduler(pid, os.SCHED_BATCH, os.sched_param(0))
+    except OSError:  # refused (a container's policy), or the process is gone
+        return False
+    return True
+
+
 MCL_CURRENT, MCL_FUTURE = 1, 2  # <sys/mman.h> on Linux
 
 

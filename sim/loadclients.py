@@ -13,11 +13,11 @@ ten, the switches a client on a core of its own would not cost the server either
 
 from __future__ import annotations
 
-import os
 import selectors
 import socket
 import sys
 
+from framework.cli import run_as_batch_work
 from framework.world.state import Team
 
 COM = b"(com (800 34 57 0 0 0))"
@@ -27,11 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     port, count = int(args[0]), int(args[1])
     server = ("127.0.0.1", port)
-    if hasattr(os, "SCHED_BATCH"):  # Linux; elsewhere the clients just run as usual
-        try:
-            os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
-        except OSError:
-            pass  # refused (a container's policy): only the figure is a little lower
+    run_as_batch_work()  # if refused, only the figure is a little lower
     selector = selectors.DefaultSelector()
     for index in range(count):
         team = Team.BLUE if index < 5 else Team.YELLOW

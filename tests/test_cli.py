@@ -120,3 +120,21 @@ def test_a_client_process_starts_without_the_simulator_server_or_tracker(start, 
     assert not packages & {"pymunk", "filterpy", "scipy", "aiohttp", "nbgrader", "serial"}
     assert not loaded & {"sim.simulator", "framework.server.core", "framework.tracking"}
     assert started in loaded  # the probe did what it says
+
+
+def test_run_as_batch_work_puts_a_process_in_the_batch_class_or_says_it_could_not():
+    import os
+    import subprocess
+    import sys
+
+    from framework.cli import run_as_batch_work
+
+    child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
+    try:
+        assert os.sched_getscheduler(child.pid) == os.SCHED_OTHER
+        assert run_as_batch_work(child.pid) is True
+        assert os.sched_getscheduler(child.pid) == os.SCHED_BATCH
+    finally:
+        child.kill()
+        child.wait()
+    assert run_as_batch_work(child.pid) is False  # gone: refused, no exception

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Callable
 
 from framework import __version__
+from framework.cli import run_as_batch_work
 from framework.server.core import ServerConfig, ServerCore
 from framework.server.lockstep import LockstepServer
 from framework.world.state import Team
@@ -290,28 +291,13 @@ def _start_clients(config: MatchConfig, sim: Simulator, port: int,
                 clients[name] = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
                                                  env=env)
                 if not config.realtime:
-                    _as_batch_work(clients[name].pid)
+                    # Set just after the start, so what the client starts later (the grader's
+                    # sandbox, after tens of milliseconds of imports) inherits it.
+                    run_as_batch_work(clients[name].pid)
             finally:
                 if out is not None:
                     log.close()
     return clients
-
-
-def _as_batch_work(pid: int) -> None:
-    """Let a lockstep client run as batch work (Linux ``SCHED_BATCH``), where there is one.
-
-    A client woken by its ``see`` then waits for a free core instead of taking the core from
-    the match process halfway through its ten sends; the match process, which every client
-    waits for, keeps its core. It is set just after the start, so the processes the client starts
-    later inherit it (the grader's sandbox starts its robot after tens of milliseconds of
-    imports). If the system refuses, the client runs as usual, only slower, and the match is
-    the same.
-    """
-    if hasattr(os, "SCHED_BATCH"):
-        try:
-            os.sched_setscheduler(pid, os.SCHED_BATCH, os.sched_param(0))
-        except OSError:
-            pass
 
 
 def _stop_clients(clients: dict[str, subprocess.Popen]) -> dict[str, int | None]:
