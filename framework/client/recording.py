@@ -23,6 +23,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import BinaryIO
 
+from framework.client.world import DEFEND_SIDES
+from framework.world.field import FIELD_NAMES, field_by_name
+from framework.world.state import Team
+
 __all__ = ["MAGIC", "FROM_CLIENT", "FROM_SERVER", "Recorder", "Recording", "RecordingError",
            "read_recording"]
 
@@ -84,10 +88,6 @@ class Recording:
 
 def _header_problem(header: object) -> str | None:
     """What is wrong with a header (a phrase to follow "the settings"), or None."""
-    from framework.client.world import DEFEND_SIDES
-    from framework.world.field import FIELD_NAMES, field_by_name
-    from framework.world.state import Team
-
     if not isinstance(header, dict):
         return "must be a JSON object"
     missing = [name for name in HEADER_FIELDS if name not in header]
