@@ -7,7 +7,6 @@ reference team, 20 seeded matches with sides swapped) is in ``docs/reference-tea
 
 from __future__ import annotations
 
-
 from framework.student import Command, GameState, Role, Vec2, World, angle_difference
 
 SPEED_MPS = 1.5

@@ -42,8 +42,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from framework.world.field import field_by_name
-from framework.world.robot import robot_by_name
+from framework.student import field_by_name, robot_by_name
 from exercises.inputs import require_point
 from exercises.paper_parameters import ReflectiveKickParameters, reflective_kick_parameters
 

@@ -15,8 +15,7 @@ from functools import cache
 from pathlib import Path
 from typing import Any, TypeVar
 
-from framework.world.field import field_by_name
-from framework.world.robot import robot_by_name
+from framework.student import field_by_name, robot_by_name
 
 PARAMETERS_FILE = Path(__file__).with_name("paper_parameters.toml")
 

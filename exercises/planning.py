@@ -32,7 +32,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from framework.world.field import FieldGeometry
+from framework.student import FieldGeometry
 from exercises.inputs import require_point, require_points
 from exercises.paper_parameters import PlanningParameters, planning_parameters
 

@@ -52,10 +52,24 @@ from framework.student import Command, GameState, Role, SetPlay, Team, Vec2, Wor
 from exercises.danger import goalkeeper_position, owner_of_ball, place_defenders
 from exercises.safety import value_of_safety
 from exercises.set_plays import KEEP_AWAY_M, keep_away, referee_command, take_set_play
-from exercises.skills import (PLAY_SPEED_MPS, STOP_SPEED_MPS, GoTo, Kick, ReflectiveKick,
-                              ball_coming_to, best_pass, best_shot, face_ball, go_to,
-                              goalkeepers_ball, is_lined_up, kick_ball, off_ball_spot,
-                              power_for_speed, reflective_kick)
+from exercises.skills import (
+    PLAY_SPEED_MPS,
+    STOP_SPEED_MPS,
+    GoTo,
+    Kick,
+    ReflectiveKick,
+    ball_coming_to,
+    best_pass,
+    best_shot,
+    face_ball,
+    go_to,
+    goalkeepers_ball,
+    is_lined_up,
+    kick_ball,
+    off_ball_spot,
+    power_for_speed,
+    reflective_kick,
+)
 
 # --- tunables (one place) --------------------------------------------------------------------
 

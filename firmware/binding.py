@@ -26,9 +26,9 @@ from collections.abc import Callable, Sequence
 import numpy as np
 
 from firmware.config import config_values, duty_table, table_as_float32
+from firmware.motor import MotorModel
 from framework.world.robot import RobotParameters, robot_by_name
 from framework.world.state import RobotCommand, Team
-from sim.motor import MotorModel
 
 try:
     from firmware._kfw import ffi, lib
@@ -299,7 +299,7 @@ class FirmwareFleet:
         """The control step fused with the simulator's motor model, in one C call.
 
         Equal to ``MotorModel.wheel_force(self.step(motor_omega, gyro, now_s), motor_omega)``
-        (``sim/motor.py``: current with back-EMF, torque less friction, gear efficiency, traction
+        (``firmware/motor.py``: current with back-EMF, torque less friction, gear efficiency, traction
         limit), computed in ``firmware/sim/kfw_sim.c`` (the plant, not the firmware).
 
         Args:

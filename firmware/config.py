@@ -11,8 +11,8 @@ import math
 
 import numpy as np
 
+from firmware.motor import DutyTable, table_for_robot
 from framework.world.robot import RobotParameters
-from sim.motor import DutyTable, table_for_robot
 
 # Order and names of the scalar fields of kfw_config (kickoff_fw.h), without the table.
 SCALAR_FIELDS: tuple[str, ...] = (
@@ -68,7 +68,7 @@ def config_values(params: RobotParameters) -> dict[str, float | int | tuple[floa
 
 
 def duty_table(params: RobotParameters) -> DutyTable:
-    """The g^-1 table (Eq. 14) the firmware of ``params`` embeds (:func:`sim.motor.table_for_robot`)."""
+    """The g^-1 table (Eq. 14) the firmware of ``params`` embeds (:func:`firmware.motor.table_for_robot`)."""
     return table_for_robot(params)
 
 

@@ -3,7 +3,7 @@
     python -m firmware.plots docs/img/
 
 writes ``firmware_duty_current.png`` (Fig. 7: duty ratio against motor current at several motor
-speeds, for both H-bridge freewheel models of ``sim/motor.py``) and ``firmware_duty_surface.png``
+speeds, for both H-bridge freewheel models of ``firmware/motor.py``) and ``firmware_duty_surface.png``
 (Fig. 8: the surface p = g^-1(i, omega) of the table the firmware embeds, ``robot.toml``'s grid).
 """
 
@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from firmware.motor import MotorModel, table_for_robot
 from framework.world.robot import RobotParameters, robot_by_name
-from sim.motor import MotorModel, table_for_robot
 
 SPEEDS_RADPS = (0.0, 300.0, 600.0, 900.0)
 """Motor speeds of the Fig. 7 curves (the no-load speed at 14.8 V is 1104 rad/s)."""

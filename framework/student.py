@@ -24,8 +24,13 @@ Anything not listed in ``__all__`` is internal and may change.
 from framework.client.checks import CheckFailed, CheckReport, check_role, check_task, sample_worlds
 from framework.client.contracts import NoParams, Role, Task
 from framework.client.game import GameInfo, GameState, SetPlay
-from framework.client.geometry import (Vec2, angle_difference, to_robot_frame, to_world_frame,
-                                       wrap_angle)
+from framework.client.geometry import (
+                                       Vec2,
+                                       angle_difference,
+                                       to_robot_frame,
+                                       to_world_frame,
+                                       wrap_angle,
+)
 from framework.client.registry import Registry, RegistryError
 from framework.client.role_table import role_table
 from framework.client.world import Ball, Command, PassMessage, Robot, World

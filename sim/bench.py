@@ -252,7 +252,7 @@ def run_sim_bench(args: argparse.Namespace) -> int:
 
 def add_bench_parser(targets) -> None:
     """Add ``kickoff bench sim`` to the bench sub-commands."""
-    from framework.cli import add_logging_options
+    from framework.options import add_logging_options
 
     bench = targets.add_parser(
         "sim", help="real-time factor of the simulator, alone and with the whole stack")

@@ -30,9 +30,13 @@ def _non_negative(text: str) -> float:
 
 def register(commands, bench_targets) -> None:
     """Add ``kickoff sim`` and ``kickoff bench sim``."""
-    from framework.cli import _positive, _udp_or_none, add_logging_options
-    from framework.server.endpoints import (DEFAULT_REFEREE_URL, DEFAULT_SIM_RADIO_URL,
-                                            DEFAULT_VISION_URL)
+    from framework.options import add_logging_options, positive
+    from framework.server.endpoints import (
+        DEFAULT_REFEREE_URL,
+        DEFAULT_SIM_RADIO_URL,
+        DEFAULT_VISION_URL,
+        udp_url_or_none,
+    )
     from framework.world.field import FIELD_NAMES
     from sim.bench import add_bench_parser
 
@@ -43,18 +47,18 @@ def register(commands, bench_targets) -> None:
                     "and drives its robots by the 32-byte radio packets it receives. Run "
                     "'kickoff server --radio-blue URL --radio-yellow URL' with URL = this "
                     "command's --radio to put the server between it and the clients.")
-    sim.add_argument("--vision", type=_udp_or_none("--vision"), default=DEFAULT_VISION_URL,
+    sim.add_argument("--vision", type=udp_url_or_none("--vision"), default=DEFAULT_VISION_URL,
                      metavar="URL",
                      help=f"where to send the SSL-Vision packets (default {DEFAULT_VISION_URL}, "
                           f"the server's default; e.g. udp://127.0.0.1:10020 for this computer "
                           f"only)")
-    sim.add_argument("--referee", type=_udp_or_none("--referee"), default=DEFAULT_REFEREE_URL,
+    sim.add_argument("--referee", type=udp_url_or_none("--referee"), default=DEFAULT_REFEREE_URL,
                      metavar="URL",
                      help=f"where to send the game controller's Referee packets (default "
                           f"{DEFAULT_REFEREE_URL}; 'none' for no referee output)")
-    sim.add_argument("--refbox", type=_udp_or_none("--refbox"), default=None, metavar="URL",
+    sim.add_argument("--refbox", type=udp_url_or_none("--refbox"), default=None, metavar="URL",
                      help="also send legacy 6-byte referee-box packets here (default none)")
-    sim.add_argument("--radio", type=_udp_or_none("--radio"), default=DEFAULT_SIM_RADIO_URL,
+    sim.add_argument("--radio", type=udp_url_or_none("--radio"), default=DEFAULT_SIM_RADIO_URL,
                      metavar="URL",
                      help=f"where to listen for the teams' radio packets (default "
                           f"{DEFAULT_SIM_RADIO_URL})")
@@ -77,7 +81,7 @@ def register(commands, bench_targets) -> None:
                      help="probability that a radio packet is lost (default 0)")
     sim.add_argument("--log", metavar="FILE",
                      help="record every vision and referee packet to this SSL log file")
-    sim.add_argument("--duration", type=_positive, default=None, metavar="S",
+    sim.add_argument("--duration", type=positive, default=None, metavar="S",
                      help="stop after S seconds (default: run until Ctrl-C)")
     from framework.gui.cli import add_gui_options
     add_gui_options(sim, "the simulator (true positions, referee state and events)")

@@ -17,7 +17,7 @@ import selectors
 import socket
 import sys
 
-from framework.cli import run_as_batch_work
+from framework.process import run_as_batch_work
 from framework.world.state import Team
 
 COM = b"(com (800 34 57 0 0 0))"

@@ -22,7 +22,7 @@ by :meth:`LockstepMatch.finish`.
 from __future__ import annotations
 
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from framework.server.lockstep import LockstepServer
 from framework.world.state import Team

@@ -174,7 +174,7 @@ class RobotBodyConfig:
         return np.column_stack([directions, arms])
 
     @classmethod
-    def from_robot_parameters(cls, params: Any) -> "RobotBodyConfig":
+    def from_robot_parameters(cls, params: Any) -> RobotBodyConfig:
         """Build the body from the robot model's parameters.
 
         Args:
@@ -379,7 +379,7 @@ class PhysicsConfig:
     dribbler: DribblerConfig = field(default_factory=DribblerConfig)
 
     @classmethod
-    def from_robot_parameters(cls, params: Any, **changes: Any) -> "PhysicsConfig":
+    def from_robot_parameters(cls, params: Any, **changes: Any) -> PhysicsConfig:
         """The default physics with the robot model's body, traction and kicker top speed.
 
         Args:

@@ -2,7 +2,7 @@
 
 Each robot is a rigid body of mass M and inertia I on a plane, pushed by its four wheels' contact
 forces (Eq. 3, ``F = A^T f``); wheel speeds follow the body velocity (Eqs. 1 and 4, no slip in
-the kinematics), and each wheel's force comes from :class:`sim.motor.MotorModel` (PWM duty ->
+the kinematics), and each wheel's force comes from :class:`firmware.motor.MotorModel` (PWM duty ->
 current with back-EMF -> torque minus friction -> gear -> force, capped by traction).
 
 What the control law does not know and this plant does: the gear efficiency and the rotors'
@@ -34,9 +34,9 @@ from typing import Protocol
 
 import numpy as np
 
+from firmware.motor import MotorModel
 from framework.world.robot import RobotParameters, robot_by_name
 from sim.control import kinematics_matrix
-from sim.motor import MotorModel
 
 
 @dataclass

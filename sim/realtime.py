@@ -16,8 +16,8 @@ import asyncio
 import logging
 import socket
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from framework.protocol.errors import RadioDecodeError
 from framework.radio.packet import decode_packet

@@ -23,11 +23,17 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
-from typing import Iterable
 
-from framework.protocol.referee import (COMMANDS, US_PER_S, LegacyRefereePacket, RefereeState,
-                                        RefereeTeamInfo, RefereeTranslator)
+from framework.protocol.referee import (
+    COMMANDS,
+    US_PER_S,
+    LegacyRefereePacket,
+    RefereeState,
+    RefereeTeamInfo,
+    RefereeTranslator,
+)
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.state import BallState, RobotState, Team, WorldState
 
@@ -242,7 +248,7 @@ class RefereeView:
 
     @classmethod
     def from_world(cls, world: WorldState, touches: Iterable[RobotKey] = (),
-                   ball_in_goal: Team | None = None) -> "RefereeView":
+                   ball_in_goal: Team | None = None) -> RefereeView:
         """A view of a :class:`WorldState` (the simulator's ground truth)."""
         return cls(world.time_s, world.ball, world.robots, tuple(touches), ball_in_goal)
 

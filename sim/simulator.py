@@ -25,25 +25,26 @@ SSL-Vision pattern id ``i`` and radio number (the protocol's RoboNum) ``i + 1``.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
-from typing import Mapping, Protocol, Sequence
+from typing import Protocol
 
 import numpy as np
 
+from firmware.motor import MotorModel
 from framework.protocol.logfile import LogWriter, MessageType
 from framework.protocol.referee import encode_referee
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.robot import RobotParameters, robot_by_name
 from framework.world.state import BallState, RobotCommand, RobotState, Team, WorldState
 from sim.control import ControlLaw
-from sim.motor import MotorModel
-from sim.physics import PhysicsWorld
 from sim.physics import ROW_OMEGA as _W
 from sim.physics import ROW_VX as _VX
 from sim.physics import ROW_VY as _VY
 from sim.physics import ROW_X as _X
 from sim.physics import ROW_Y as _Y
+from sim.physics import PhysicsWorld
 from sim.physics_config import PhysicsConfig
 from sim.radio import RadioConfig, SimRadio
 from sim.referee import AutoReferee, RefereeConfig, RefereeEvent, RefereeView
@@ -446,7 +447,7 @@ class Simulator:
             self._log.close()
         self._log = None
 
-    def __enter__(self) -> "Simulator":
+    def __enter__(self) -> Simulator:
         return self
 
     def __exit__(self, *exc_info: object) -> None:

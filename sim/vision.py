@@ -16,8 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from framework.protocol.vision import encode_detection, encode_geometry
-from framework.world.detections import (BallDetection, CameraFrame, RobotDetection,
-                                        camera_covers)
+from framework.world.detections import BallDetection, CameraFrame, RobotDetection, camera_covers
 from framework.world.field import FieldGeometry
 from framework.world.state import Team
 

@@ -40,7 +40,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from framework.world.field import FieldGeometry, field_by_name
+from framework.student import FieldGeometry, field_by_name
 from solutions.inputs import require_point, require_points
 from solutions.paper_parameters import DangerParameters, danger_parameters
 

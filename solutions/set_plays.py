@@ -33,8 +33,17 @@ from __future__ import annotations
 
 from framework.student import Command, GameState, Role, SetPlay, Vec2, World
 from solutions.skills import GENTLE_APPROACH_SPEED_MPS as GENTLE
-from solutions.skills import (GoTo, Kick, STAGING_M, STOP_SPEED_MPS, best_pass, best_shot, go_to,
-                              kick_ball, power_for_speed)
+from solutions.skills import (
+    STAGING_M,
+    STOP_SPEED_MPS,
+    GoTo,
+    Kick,
+    best_pass,
+    best_shot,
+    go_to,
+    kick_ball,
+    power_for_speed,
+)
 
 KEEP_AWAY_M = 0.65
 """Distance kept from the ball when the rules ask for 0.5 m (a margin for noise and braking)."""

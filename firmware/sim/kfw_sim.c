@@ -1,12 +1,12 @@
 /*
  * kfw_sim.c - the SIMULATOR's plant model and batched entry points (kfw_sim.h). Not firmware:
- * this file models the motors the firmware drives, line by line after sim/motor.py.
+ * this file models the motors the firmware drives, line by line after firmware/motor.py.
  */
 #include <math.h>
 
 #include "kfw_sim.h"
 
-/* Below this motor speed (rad/s) Coulomb friction fades linearly to zero (sim/motor.py
+/* Below this motor speed (rad/s) Coulomb friction fades linearly to zero (firmware/motor.py
  * _FRICTION_SPEED_EPS_RADPS). */
 #define FRICTION_SPEED_EPS_RADPS 0.5
 

@@ -2,7 +2,7 @@
  * kfw_sim.h - the SIMULATOR's side of the C binding, not firmware: never built for the robot.
  *
  * Two things the simulator needs around the firmware, in double precision:
- *   - the DC-motor plant model of sim/motor.py (MotorModel.wheel_force): duty ratio and motor
+ *   - the DC-motor plant model of firmware/motor.py (MotorModel.wheel_force): duty ratio and motor
  *     speed to the wheel's contact force, as the real motors, gears and carpet would produce it;
  *   - batched entry points that convert the simulator's double arrays to the firmware's floats
  *     at the boundary and step every robot in one call (optionally fused with the plant model).
@@ -15,7 +15,7 @@
 
 #include "kickoff_fw.h"
 
-/* One wheel's drive, the fields of sim.motor.MotorModel (SI units). */
+/* One wheel's drive, the fields of firmware.motor.MotorModel (SI units). */
 typedef struct {
     double battery_voltage_v;
     double resistance_ohm;

@@ -194,7 +194,7 @@ float kfw_lookup_duty(const kfw_law *law, float current_a, float motor_omega_rad
     tx = x - (float)col;
     ty = y - (float)row;
     p = c->table_duty + (size_t)row * n_current + col;
-    /* p00 lower current and speed, p01 upper current, p10 upper speed (sim/motor.py). */
+    /* p00 lower current and speed, p01 upper current, p10 upper speed (firmware/motor.py). */
     {
         float p00 = p[0], p01 = p[1], p10 = p[n_current], p11 = p[n_current + 1u];
         return (p00 + tx * (p01 - p00)) + ty * ((p10 - p00) + tx * (p11 - p10 - p01 + p00));

@@ -85,7 +85,7 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
 
 def register(commands, bench_targets) -> None:
     """Add ``kickoff client``, ``kickoff team`` and ``kickoff bench client``."""
-    from framework.cli import add_logging_options
+    from framework.options import add_logging_options
 
     client = commands.add_parser(
         "client", help="run one robot's client program",
@@ -295,7 +295,7 @@ def run_bench(args: argparse.Namespace) -> int:
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m framework.client``: the same as ``kickoff client``."""
-    from framework.cli import add_logging_options, setup_logging
+    from framework.options import add_logging_options, setup_logging
     parser = argparse.ArgumentParser(prog="python -m framework.client",
                                      description="Run one robot's client (= kickoff client).")
     _add_common(parser)

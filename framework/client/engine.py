@@ -39,12 +39,24 @@ import numpy as np
 
 from framework.client.contracts import Role
 from framework.client.game import GameConfig, GameLayer, GameState
-from framework.client.role_table import (GOALKEEPER, Distance, Relation, RoleConditions,
-                                         RoleMemory, RoleTable, assign_role_with_memory,
-                                         role_table)
+from framework.client.role_table import (
+    Distance,
+    Relation,
+    RoleConditions,
+    RoleMemory,
+    RoleTable,
+    assign_role_with_memory,
+    role_table,
+)
 from framework.client.team import TeamSpec
-from framework.client.world import (STOP_COMMAND, Command, World, WorldModel, command_problems,
-                                    command_to_com)
+from framework.client.world import (
+    STOP_COMMAND,
+    Command,
+    World,
+    WorldModel,
+    command_problems,
+    command_to_com,
+)
 from framework.protocol import messages as msg
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.state import Team
@@ -153,7 +165,7 @@ class _StudentCode:
 
     __slots__ = ("brain", "armed")
 
-    def __init__(self, brain: "RobotBrain") -> None:
+    def __init__(self, brain: RobotBrain) -> None:
         self.brain = brain
         self.armed = False  # whether this context started the timer (not one in another thread)
 
@@ -402,7 +414,7 @@ class RobotBrain:
                         "%s, seen %d time(s))", self.color.value, self.number,
                         type(role).__name__, what, detail, where, label, count)
 
-    def _guard(self) -> "_StudentCode":
+    def _guard(self) -> _StudentCode:
         """Run the student's code: under the CPU budget, watched for forbidden events."""
         return self._student_code
 

@@ -25,9 +25,10 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass, field as dataclass_field, replace
+from collections.abc import Mapping
+from dataclasses import dataclass, replace
+from dataclasses import field as dataclass_field
 from types import MappingProxyType
-from typing import Mapping
 
 from framework.protocol.referee import LEGACY_COMMANDS
 from framework.world.state import Team

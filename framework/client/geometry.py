@@ -32,21 +32,21 @@ class Vec2:
         _set_x(self, x)
         _set_y(self, y)
 
-    def __add__(self, other: "Vec2") -> "Vec2":
+    def __add__(self, other: Vec2) -> Vec2:
         return Vec2(self.x + other.x, self.y + other.y)
 
-    def __sub__(self, other: "Vec2") -> "Vec2":
+    def __sub__(self, other: Vec2) -> Vec2:
         return Vec2(self.x - other.x, self.y - other.y)
 
-    def __mul__(self, k: float) -> "Vec2":
+    def __mul__(self, k: float) -> Vec2:
         return Vec2(self.x * k, self.y * k)
 
     __rmul__ = __mul__
 
-    def __truediv__(self, k: float) -> "Vec2":
+    def __truediv__(self, k: float) -> Vec2:
         return Vec2(self.x / k, self.y / k)
 
-    def __neg__(self) -> "Vec2":
+    def __neg__(self) -> Vec2:
         return Vec2(-self.x, -self.y)
 
     def __abs__(self) -> float:
@@ -66,24 +66,24 @@ class Vec2:
         """Direction of the vector (rad, in (-pi, pi]); 0 for the zero vector."""
         return math.atan2(self.y, self.x)
 
-    def dot(self, other: "Vec2") -> float:
+    def dot(self, other: Vec2) -> float:
         """Dot product."""
         return self.x * other.x + self.y * other.y
 
-    def cross(self, other: "Vec2") -> float:
+    def cross(self, other: Vec2) -> float:
         """z component of the cross product: > 0 if ``other`` is counter-clockwise of self."""
         return self.x * other.y - self.y * other.x
 
-    def distance_to(self, other: "Vec2") -> float:
+    def distance_to(self, other: Vec2) -> float:
         """Distance between two points (m)."""
         return math.hypot(self.x - other.x, self.y - other.y)
 
-    def normalized(self) -> "Vec2":
+    def normalized(self) -> Vec2:
         """The unit vector in the same direction; the zero vector stays zero."""
         length = math.hypot(self.x, self.y)
         return Vec2(self.x / length, self.y / length) if length > 0.0 else Vec2()
 
-    def rotated(self, angle_rad: float) -> "Vec2":
+    def rotated(self, angle_rad: float) -> Vec2:
         """The vector turned counter-clockwise by ``angle_rad``."""
         c, s = math.cos(angle_rad), math.sin(angle_rad)
         return Vec2(c * self.x - s * self.y, s * self.x + c * self.y)
@@ -93,7 +93,7 @@ class Vec2:
         return math.isfinite(self.x) and math.isfinite(self.y)
 
     @staticmethod
-    def polar(length: float, angle_rad: float) -> "Vec2":
+    def polar(length: float, angle_rad: float) -> Vec2:
         """The vector of this length pointing at ``angle_rad``."""
         return Vec2(length * math.cos(angle_rad), length * math.sin(angle_rad))
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import difflib
 import importlib
 import re
-from typing import Iterator
+from collections.abc import Iterator
 
 __all__ = ["Registry", "RegistryError"]
 

@@ -32,10 +32,10 @@ import difflib
 import enum
 import math
 import tomllib
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from functools import cache, cached_property
 from pathlib import Path
-from typing import Iterable, Mapping
 
 from framework.client.geometry import Vec2
 

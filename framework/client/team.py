@@ -31,10 +31,10 @@ from pathlib import Path
 
 from framework.client.registry import Registry, RegistryError
 from framework.client.role_table import GOALKEEPER, role_table
+from framework.paths import REPOSITORY
 
 __all__ = ["NAMED_TEAMS", "TeamError", "TeamSpec", "resolve_team"]
 
-REPOSITORY = Path(__file__).resolve().parents[2]
 NAMED_TEAMS = ("solutions", "exercises", "baseline")
 MANIFEST = "team.toml"
 

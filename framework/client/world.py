@@ -17,7 +17,8 @@ version-1 client changes ends on the referee's ``2`` and ``O`` (second halves).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field as dataclass_field
+from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 
 from framework.client.game import GameInfo
 from framework.client.geometry import Vec2, to_robot_frame
@@ -160,7 +161,7 @@ class Command:
                              f"{self.dribble!r}")
 
     @staticmethod
-    def stop() -> "Command":
+    def stop() -> Command:
         """Stand still, kicker and dribbler off."""
         return STOP_COMMAND
 

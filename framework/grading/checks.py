@@ -13,14 +13,15 @@ import importlib.util
 import math
 import zlib
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from framework.grading.runner import REPO, StudentFault, StudentSession
+from framework.grading.runner import StudentFault, StudentSession
+from framework.paths import REPOSITORY
 
-INSTRUCTOR_DIR = REPO / "instructor"
+INSTRUCTOR_DIR = REPOSITORY / "instructor"
 
 
 @dataclass(frozen=True)
@@ -68,7 +69,7 @@ class Check:
     check_id: str
     title: str
     points: float
-    run: Callable[["Context"], Verdict]
+    run: Callable[[Context], Verdict]
     hidden: bool = False
 
 

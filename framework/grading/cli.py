@@ -1,136 +1,124 @@
-"""``kickoff match``: play a match through the whole stack and write its result."""
+"""``kickoff grade`` (a class's submissions) and ``kickoff check`` (a student's own files)."""
 
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import sys
+import tempfile
 from pathlib import Path
+
+from framework.options import add_logging_options
 
 
 def register(commands, bench_targets) -> None:
-    """Add ``kickoff match`` and ``kickoff bench match``."""
-    from framework.cli import _port, _positive, add_logging_options
-    from framework.grading.match_bench import add_bench_parser
+    """Add ``kickoff grade`` and ``kickoff check``."""
+    from framework.grading.checks import EXERCISES
 
-    match = commands.add_parser(
-        "match", help="play a match in the simulator through the whole stack",
-        description="Play a match: the simulator stands in for the field, the server serves "
-                    "one client process per robot, and the automatic referee runs the game. "
-                    "Lockstep by default (as fast as the computer allows, reproducible from "
-                    "the seed). Writes DIR/result.json and DIR/match.log.")
-    add_match_options(match, duration_s=60.0)
-    match.add_argument("--realtime", action="store_true",
-                       help="run at wall-clock speed instead of lockstep")
-    match.add_argument("--budget", type=_positive, default=2.0, metavar="S",
-                       help="lockstep: how long the server waits for each frame's answers "
-                            "(default 2 s; a late answer makes the match depend on the "
-                            "computer's speed)")
-    match.add_argument("--controller", choices=("numpy", "firmware"), default="firmware",
-                       help="the robots' control law: the C firmware (default) or the numpy "
-                            "reference model")
-    match.add_argument("--out", default="match-out", metavar="DIR",
-                       help="where to write result.json, match.log and the clients' output "
-                            "(default ./match-out)")
-    match.add_argument("--record-clients", action="store_true",
-                       help="every client records what it receives and sends to "
-                            "DIR/clients/COLOUR-N.rec, for kickoff bench client --replay")
-    match.add_argument("--view", action="store_true",
-                       help="watch the match in the web GUI (the URL is printed); a lockstep "
-                            "match is then paced to --view-speed")
-    match.add_argument("--view-port", type=_port, default=0, metavar="PORT",
-                       help="TCP port of the --view GUI (default 0: the system chooses)")
-    match.add_argument("--view-speed", type=float, default=1.0, metavar="X",
-                       help="--view: simulated seconds per wall second in lockstep (default 1; "
-                            "0 for as fast as possible); the result does not change")
-    match.add_argument("--gui-bind", default="127.0.0.1", metavar="HOST",
-                       help="address the --view GUI listens on (default 127.0.0.1)")
-    add_logging_options(match, default="WARNING")
-    match.set_defaults(run=run_match)
-    add_bench_parser(bench_targets)
+    grade = commands.add_parser(
+        "grade", help="grade a folder of submissions (one folder per student)",
+        description="Grade every student folder in SUBMISSIONS in its own sandbox; writes "
+                    "OUT/grades/*.json, grades.csv, gradescope/, feedback/ and gradebook.db. "
+                    "Re-running continues where it stopped.")
+    grade.add_argument("submissions", type=Path, metavar="SUBMISSIONS")
+    grade.add_argument("--exercise", required=True, choices=sorted(EXERCISES))
+    grade.add_argument("--jobs", type=int, default=1, help="submissions graded at once (default 1)")
+    grade.add_argument("--seed", type=int, default=0, help="seed of the hidden random cases")
+    grade.add_argument("--out", type=Path, default=Path("grading-out"), metavar="OUT",
+                       help="output folder (default ./grading-out)")
+    grade.add_argument("--unsafe-no-sandbox", action="store_true",
+                       help="run submissions without bubblewrap (limits only; unsafe)")
+    add_logging_options(grade, default="WARNING")
+    grade.set_defaults(run=run_grade)
+
+    check = commands.add_parser(
+        "check", help="run the public checks on your exercise",
+        description="Run the public checks of an exercise on your files and say, per check, "
+                    "whether it passed, the points, why, and where a picture of what your "
+                    "code did was saved.")
+    check.add_argument("exercise", nargs="?", choices=sorted(EXERCISES),
+                       help="the exercise (default: all)")
+    check.add_argument("--dir", type=Path, default=Path("exercises"),
+                       help="the folder with your files (default ./exercises)")
+    check.add_argument("--pictures", type=Path, default=Path("check-pictures"),
+                       help="where to save the pictures (default ./check-pictures)")
+    add_logging_options(check, default="WARNING")
+    check.set_defaults(run=run_check)
 
 
-def add_match_options(parser: argparse.ArgumentParser, duration_s: float) -> None:
-    """``--blue``, ``--yellow``, ``--seed``, ``--duration`` and ``--no-pipeline``: which match to
-    play (``kickoff match`` and ``kickoff bench match``)."""
-    from framework.cli import _positive
+def run_grade(args: argparse.Namespace) -> int:
+    from framework.grading.checks import exercise_by_name
+    from framework.grading.grader import GradeOptions, grade_all
+    from framework.grading.sandbox import bwrap_path
 
-    parser.add_argument("--blue", default="solutions", metavar="TEAM",
-                        help="the blue team: a folder, or solutions, exercises, baseline "
-                             "(default solutions)")
-    parser.add_argument("--yellow", default="baseline", metavar="TEAM",
-                        help="the yellow team (default baseline)")
-    parser.add_argument("--seed", type=int, default=0, help="the match seed (default 0)")
-    parser.add_argument("--duration", type=_positive, default=duration_s, metavar="S",
-                        help=f"playing time in simulated seconds, two halves "
-                             f"(default {duration_s:g})")
-    parser.add_argument("--no-pipeline", dest="pipelined", action="store_false",
-                        help="lockstep: do not simulate the next frame while the clients "
-                             "decide (slower on two cores; the robots act one frame, 16.7 ms, "
-                             "sooner, so it is a different match for the same seed)")
-
-
-def summary(result) -> str:
-    """The lines printed after a match."""
-    doc = result.to_json()
-    blue, yellow = doc["teams"]["blue"], doc["teams"]["yellow"]
-    lines = [
-        f"{doc['blue']} (blue) {doc['score']['blue']} : {doc['score']['yellow']} "
-        f"{doc['yellow']} (yellow)   seed {doc['seed']}, {doc['simulated_s']:.0f} s simulated "
-        f"in {doc['wall_s']:.1f} s ({doc['realtime_factor']:.1f}x real time, {doc['mode']})",
-        f"{'':12}{'blue':>8}{'yellow':>8}",
-        f"{'possession':12}{blue['possession']:8.0%}{yellow['possession']:8.0%}",
-        f"{'kicks':12}{blue['kicks']:8d}{yellow['kicks']:8d}",
-        f"{'shots':12}{blue['shots']:8d}{yellow['shots']:8d}",
-        f"{'fouls':12}{blue['fouls']:8d}{yellow['fouls']:8d}",
-    ]
-    crashed = {name: code for name, code in doc["clients"].items() if code not in (0, -15, None)}
-    if crashed:
-        lines.append("clients that exited with an error: " + ", ".join(
-            f"{name} (exit {code})" for name, code in sorted(crashed.items())))
-    if doc["late_answers"]:
-        lines.append(f"late answers (a client missed the frame budget): {doc['late_answers']}")
-    return "\n".join(lines)
-
-
-def run_match(args: argparse.Namespace) -> int:
-    """Entry point of ``kickoff match``."""
-    from framework.grading.match import MatchConfig, play_match
-    from sim.simulator import SimConfig
-
-    try:
-        config = MatchConfig(blue=args.blue, yellow=args.yellow, seed=args.seed,
-                             duration_s=args.duration, realtime=args.realtime,
-                             budget_s=args.budget, pipelined=args.pipelined,
-                             record_clients=args.record_clients,
-                             sim=SimConfig(controller=args.controller))
-    except ValueError as error:
-        print(f"kickoff match: {error}", file=sys.stderr)
+    if args.jobs < 1:
+        print("kickoff grade: --jobs must be at least 1", file=sys.stderr)
         return 2
-    out = Path(args.out)
-    print(f"playing {args.blue} (blue) against {args.yellow} (yellow), seed {args.seed}, "
-          f"{args.duration:g} s ...", flush=True)
-    view = None
-    if args.view:
-        from framework.gui.match_view import MatchView
-        from framework.world.field import field_by_name
-        try:
-            view = MatchView(field_by_name(), args.gui_bind, args.view_port, args.view_speed,
-                             realtime=args.realtime)
-            print(f"GUI: {view.start()}", flush=True)
-        except (OSError, ValueError) as error:
-            print(f"kickoff match: --view: {error}", file=sys.stderr)
-            return 2
+    if importlib.util.find_spec("nbgrader") is None:
+        print("kickoff grade: the grades also go into an nbgrader gradebook, and nbgrader is not "
+              "installed; install the instructor's extra: pip install 'kickoff[instructor]' "
+              "(from a checkout: pip install -e '.[instructor]')", file=sys.stderr)
+        return 2
+    kind = "plain" if args.unsafe_no_sandbox else "bwrap"
+    if kind == "bwrap" and bwrap_path() is None:
+        print("kickoff grade: bubblewrap is not installed (apt-get install -y bubblewrap)",
+              file=sys.stderr)
+        return 2
+    exercise = exercise_by_name(args.exercise)
     try:
-        result = play_match(config, out, progress=lambda line: print(line, flush=True),
-                            observer=view)
-    except RuntimeError as error:
-        print(f"kickoff match: {error}", file=sys.stderr)
-        return 1
-    finally:
-        if view is not None:
-            view.stop()
-    print(summary(result))
-    print(f"wrote {out / 'result.json'} and {out / 'match.log'}")
-    if view is not None:
-        print(f"watch it again: kickoff replay {out / 'match.log'}")
-    return 0
+        summary = grade_all(args.submissions, exercise, args.out,
+                            GradeOptions(seed=args.seed, jobs=args.jobs, kind=kind))
+    except ValueError as error:
+        print(f"kickoff grade: {error}", file=sys.stderr)
+        return 2
+    for note in summary["notes"]:
+        print(f"note: {note}")
+    print(f"graded {summary['graded']}, already done {summary['skipped']}, "
+          f"infrastructure errors {len(summary['infrastructure'])}; see {args.out}/grades.csv")
+    for student, error in sorted(summary["infrastructure"].items()):
+        print(f"NOT GRADED (infrastructure, not the student's fault) {student}: {error}",
+              file=sys.stderr)
+    return 1 if summary["infrastructure"] else 0
+
+
+def run_check(args: argparse.Namespace) -> int:
+    from framework.grading.checks import EXERCISES, run_checks
+    from framework.grading.exports import animate, draw
+    from framework.grading.runner import StudentSession
+    from framework.grading.sandbox import bwrap_path
+
+    names = [args.exercise] if args.exercise else sorted(EXERCISES)
+    if not args.dir.is_dir():
+        print(f"kickoff check: {args.dir} is not a folder; run this where your exercises/ "
+              f"folder is, or give --dir", file=sys.stderr)
+        return 2
+    kind = "bwrap" if bwrap_path() else "plain"
+    all_passed = True
+    with tempfile.TemporaryDirectory(prefix="kickoff-check-") as tmp:
+        for name in names:
+            exercise = EXERCISES[name]
+            session = StudentSession(args.dir.resolve(), exercise.module, exercise.files,
+                                     Path(tmp) / name, kind)
+            try:
+                results = run_checks(session, exercise, exercise.checks(include_hidden=False), 0)
+            finally:
+                session.close()
+            total = sum(r.points for r in results)
+            print(f"{name}: {total:g} of {sum(r.max_points for r in results):g} points")
+            for result in results:
+                mark = "PASS" if result.label == "pass" else "FAIL"
+                all_passed &= result.label == "pass"
+                print(f"  {mark} {result.title} [{result.points:g}/{result.max_points:g}]"
+                      + ("" if result.label in ("pass", "fail") else f" ({result.label})"))
+                for line in result.reason.splitlines():
+                    print(f"       {line}")
+                if result.drawing is not None:
+                    args.pictures.mkdir(parents=True, exist_ok=True)
+                    picture = args.pictures / f"{name}-{result.check_id}.png"
+                    picture.write_bytes(draw(result.drawing))
+                    print(f"       picture: {picture}")
+                    if result.label != "pass" and result.drawing.replay:
+                        replay = args.pictures / f"{name}-{result.check_id}.gif"
+                        replay.write_bytes(animate(result.drawing))
+                        print(f"       replay: {replay}")
+    return 0 if all_passed else 1

@@ -17,6 +17,7 @@ import warnings
 from pathlib import Path
 
 from framework.grading.checks import Drawing, Exercise, drawing_from_json
+from framework.grading.storage import write_atomic
 
 
 def load_grades(out: Path) -> list[dict]:
@@ -267,7 +268,6 @@ def write_gradebook(out: Path, exercise: Exercise, docs: list[dict]) -> Path:
 
 def write_all(out: Path, exercise: Exercise, seed: int) -> None:
     """Rebuild grades.csv, the Gradescope files, the feedback pages and the gradebook."""
-    from framework.grading.grader import write_atomic
 
     docs = [doc for doc in load_grades(out) if doc.get("exercise") == exercise.name]
     write_csv(out, docs)

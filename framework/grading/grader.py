@@ -18,7 +18,6 @@ every student whose grade file matches this exercise and seed.
 from __future__ import annotations
 
 import json
-import os
 import queue
 import re
 import shutil
@@ -30,9 +29,11 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from framework import __version__
+from framework.grading import exports
 from framework.grading.checks import Exercise, run_checks
 from framework.grading.runner import StudentSession
 from framework.grading.sandbox import InfrastructureError, Limits
+from framework.grading.storage import write_atomic
 
 STUDENT_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@-]{0,99}$")
 GRADE_FORMAT = 1
@@ -65,22 +66,6 @@ def list_students(submissions: Path) -> tuple[list[str], list[str]]:
         else:
             students.append(entry.name)
     return students, notes
-
-
-def write_atomic(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that readers see the old or the new file, never half."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle, temporary = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.")
-    try:
-        with os.fdopen(handle, "w", encoding="utf-8") as stream:
-            stream.write(text)
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temporary, path)
-    except BaseException:
-        if os.path.exists(temporary):
-            os.unlink(temporary)
-        raise
 
 
 def is_finished(grade_file: Path, exercise: Exercise, seed: int) -> bool:
@@ -141,7 +126,6 @@ def grade_all(submissions: Path, exercise: Exercise, out: Path,
         A summary: ``graded`` (newly), ``skipped`` (already done), ``infrastructure`` (student ->
         error), ``notes``.
     """
-    from framework.grading import exports
 
     students, notes = list_students(submissions)
     grades_dir = out / "grades"

@@ -24,8 +24,8 @@ from pathlib import Path
 
 from framework.grading import sandbox
 from framework.grading.sandbox import InfrastructureError, Limits
+from framework.paths import REPOSITORY
 
-REPO = sandbox.REPO
 MAX_LINE_BYTES = 1 << 20
 MAX_FILE_BYTES = 1 << 20
 READY_TIMEOUT_S = 20.0
@@ -100,7 +100,7 @@ def prepare_work(submission: Path, work: Path, files: tuple[str, ...]) -> list[s
         shutil.rmtree(work)
     package = work / "exercises"
     package.mkdir(parents=True)
-    source = REPO / "exercises"
+    source = REPOSITORY / "exercises"
     for path in sorted(source.iterdir()):
         if path.is_file() and path.suffix in (".py", ".toml"):
             shutil.copyfile(path, package / path.name)

@@ -38,7 +38,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from framework.paths import REPOSITORY
+
 FIRST_SANDBOX_UID = 60000
 INSIDE_ROOT = "/kickoff"
 INSIDE_WORK = "/submission"
@@ -94,7 +95,7 @@ def student_environment(work: Path, kind: str, **extra: str) -> dict[str, str]:
     """The whole environment of a student's program in the sandbox (nothing of the grader's):
     the submission and the framework on ``PYTHONPATH``, a headless matplotlib, one thread per
     numerical library, a fixed hash seed; ``extra`` adds or replaces variables."""
-    path = (os.pathsep.join([str(work), str(REPO)]) if kind == "plain"
+    path = (os.pathsep.join([str(work), str(REPOSITORY)]) if kind == "plain"
             else f"{INSIDE_ROOT}:{INSIDE_WORK}")
     return {"PYTHONPATH": path, "HOME": "/tmp", "PYTHONDONTWRITEBYTECODE": "1",
             "MPLBACKEND": "Agg", "PYTHONHASHSEED": "0", "PATH": "/usr/bin:/bin",
@@ -153,8 +154,8 @@ def command(argv: list[str], work: Path, kind: str, slot: int = 0,
     for root in python_roots():
         _bind_with_parents(args, root, str(root), made)
     for package in ("framework", "sim", "firmware"):  # all three are in the student release
-        if (REPO / package).is_dir():
-            _bind_with_parents(args, REPO / package, f"{INSIDE_ROOT}/{package}", made)
+        if (REPOSITORY / package).is_dir():
+            _bind_with_parents(args, REPOSITORY / package, f"{INSIDE_ROOT}/{package}", made)
     args += ["--bind", str(work), INSIDE_WORK, "--chdir", INSIDE_WORK]
     if os.geteuid() == 0:
         uid = FIRST_SANDBOX_UID + slot
@@ -227,7 +228,7 @@ def start(argv: list[str], work: Path, kind: str = "bwrap", slot: int = 0,
     environment.setdefault("PATH", "/usr/bin:/bin")
     if kind == "plain":
         environment["PYTHONPATH"] = os.pathsep.join(
-            [str(REPO)] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep) if p])
+            [str(REPOSITORY)] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep) if p])
     with open(stderr_path, "wb") as stderr:
         try:
             process = subprocess.Popen(

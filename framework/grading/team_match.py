@@ -1,7 +1,7 @@
 """Matches with a student's team in the sandbox: the team exercise is graded by playing.
 
 Threat model and design. The simulator, the server core and the referee run in the trusted
-grader (:func:`framework.grading.match.play_match`, lockstep); so do the baseline's clients
+grader (:func:`framework.match.runner.play_match`, lockstep); so do the baseline's clients
 (our code). Each of the student's robots is one ``kickoff client`` process inside its own
 bubblewrap sandbox (:mod:`framework.grading.sandbox`: private file-system view, its own
 *empty* network namespace, an unprivileged uid, resource limits). Its network namespace has a
@@ -44,7 +44,7 @@ from framework.grading import sandbox
 from framework.world.state import Team
 
 if TYPE_CHECKING:
-    from framework.grading.match import ClientCommand
+    from framework.match.runner import ClientCommand
 
 STUDENT = "student"
 """The team name that stands for the student's sandboxed team in a MatchConfig."""
@@ -80,7 +80,7 @@ def client_command(team: SandboxedTeam) -> ClientCommand:
     """A MatchConfig ``client_command``: the student's robots sandboxed, others as usual."""
     # Imported here, in the match process: the launch and relay processes this module also
     # runs as (two per sandboxed robot) do not need the simulator and the server it brings.
-    from framework.grading.match import kickoff_client_command
+    from framework.match.runner import kickoff_client_command
 
     def command(name: str, color: Team, number: int, port: int, seed: int) -> list[str]:
         if name != STUDENT:

@@ -1,5 +1,6 @@
-"""The GUI's subcommands (``kickoff replay``, ``kickoff bench gui``) and the ``--gui`` options the
-server and the simulator share."""
+"""The GUI's subcommand (``kickoff replay``) and the ``--gui`` options the server and the
+simulator share. (``kickoff bench gui`` measures the GUI inside the real-time server: it lives
+with the server, :mod:`framework.server.gui_bench`.)"""
 
 from __future__ import annotations
 
@@ -15,9 +16,9 @@ log = logging.getLogger("kickoff.gui")
 
 def add_gui_options(parser: argparse.ArgumentParser, what: str) -> None:
     """``--gui PORT`` and ``--gui-bind HOST`` for a subcommand that can show the GUI."""
-    from framework.cli import _port
+    from framework.options import port
 
-    parser.add_argument("--gui", type=_port, default=None, metavar="PORT",
+    parser.add_argument("--gui", type=port, default=None, metavar="PORT",
                         help=f"serve the web GUI of {what} on this TCP port (0: the system "
                              f"chooses; the URL is printed); open it in a browser")
     parser.add_argument("--gui-bind", default=DEFAULT_BIND, metavar="HOST",
@@ -52,8 +53,8 @@ async def start_gui(feed, args: argparse.Namespace, replays=()):
 
 
 def register(commands, bench_targets) -> None:
-    """Add ``kickoff replay`` and ``kickoff bench gui``."""
-    from framework.cli import _port, _positive, add_logging_options
+    """Add ``kickoff replay``."""
+    from framework.options import add_logging_options, port, positive
 
     replay = commands.add_parser(
         "replay", help="watch an SSL log file in the web GUI",
@@ -61,24 +62,14 @@ def register(commands, bench_targets) -> None:
                     "match log, gzip-compressed or not) in the web GUI: play, pause, seek, "
                     "change the speed, and jump to referee events and fouls on the timeline.")
     replay.add_argument("file", metavar="FILE", help="the SSL log file")
-    replay.add_argument("--port", type=_port, default=8060,
+    replay.add_argument("--port", type=port, default=8060,
                         help="TCP port of the GUI (default 8060; 0: the system chooses)")
     replay.add_argument("--gui-bind", default=DEFAULT_BIND, metavar="HOST",
                         help=f"address to listen on (default {DEFAULT_BIND})")
-    replay.add_argument("--duration", type=_positive, default=None, metavar="S",
+    replay.add_argument("--duration", type=positive, default=None, metavar="S",
                         help="stop after S seconds (default: until Ctrl-C)")
     add_logging_options(replay)
     replay.set_defaults(run=run_replay)
-
-    bench = bench_targets.add_parser(
-        "gui", help="what the GUI costs the server's 60 Hz loop (0, 5 and a stalled browser)")
-    bench.add_argument("--seconds", type=_positive, default=10.0, metavar="S",
-                       help="seconds per scenario (default 10)")
-    bench.add_argument("--browsers", type=int, default=5,
-                       help="WebSocket clients in the 'reading' scenario (default 5)")
-    bench.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
-    add_logging_options(bench, default="WARNING")
-    bench.set_defaults(run=run_bench)
 
 
 def run_replay(args: argparse.Namespace) -> int:
@@ -118,13 +109,6 @@ def run_replay(args: argparse.Namespace) -> int:
     except KeyboardInterrupt:
         pass
     return 0
-
-
-def run_bench(args: argparse.Namespace) -> int:
-    """Entry point of ``kickoff bench gui``."""
-    from framework.gui.bench import run_gui_bench
-
-    return run_gui_bench(args)
 
 
 async def serve_with_gui(server, args: argparse.Namespace):

@@ -19,17 +19,17 @@ import math
 import os
 import shutil
 import tempfile
-from dataclasses import dataclass, field as dataclass_field
+from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 from pathlib import Path
 
+from framework.gui.snapshot import field_json, referee_json
 from framework.protocol.errors import InputError
 from framework.protocol.logfile import LogReader, MessageType
 from framework.protocol.referee import decode_referee
 from framework.protocol.vision import decode_wrapper, field_from_geometry
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.state import Team
-
-from framework.gui.snapshot import field_json, referee_json
 
 CAMERA_WINDOW_S = 0.1
 """A camera's detection older than this (seconds) before the asked time is not shown."""

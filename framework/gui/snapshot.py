@@ -15,7 +15,7 @@ Message kinds (``type``):
 from __future__ import annotations
 
 import math
-from typing import Iterable
+from collections.abc import Iterable
 
 from framework.radio.packet import SlotFields
 from framework.world.field import FieldGeometry

@@ -32,7 +32,7 @@ class InputError(ValueError):
         origin = f"{self.source}: " if self.source else ""
         return f"{origin}{self.kind} error{where}: {self.reason}"
 
-    def with_source(self, source: str) -> "InputError":
+    def with_source(self, source: str) -> InputError:
         """Return the same error, labelled with where the input came from."""
         self.source = source
         self.args = (self._format(),)

@@ -17,8 +17,9 @@ import enum
 import gzip
 import os
 import struct
+from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import BinaryIO, Iterator
+from typing import BinaryIO
 
 from framework.protocol.errors import LogFileError
 
@@ -162,7 +163,7 @@ class LogWriter:
         if self._owned:
             self._file.close()
 
-    def __enter__(self) -> "LogWriter":
+    def __enter__(self) -> LogWriter:
         return self
 
     def __exit__(self, *exc_info: object) -> None:
@@ -265,7 +266,7 @@ class LogReader:
         if self._owned:
             self._file.close()
 
-    def __enter__(self) -> "LogReader":
+    def __enter__(self) -> LogReader:
         return self
 
     def __exit__(self, *exc_info: object) -> None:

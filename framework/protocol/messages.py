@@ -18,8 +18,18 @@ from dataclasses import dataclass, fields
 from typing import ClassVar, Union
 
 from framework.protocol.errors import MessageError, SexpError
-from framework.protocol.sexp import (COMMA, MAX_TEXT_LENGTH, Atom, Node, Quoted, SList, Symbol,
-                                     dumps, format_float, parse)
+from framework.protocol.sexp import (
+    COMMA,
+    MAX_TEXT_LENGTH,
+    Atom,
+    Node,
+    Quoted,
+    SList,
+    Symbol,
+    dumps,
+    format_float,
+    parse,
+)
 from framework.world.state import Team
 
 PROTOCOL_VERSIONS = (1, 2)
@@ -183,7 +193,7 @@ class Pass(Message):
                 [float(self.target_mm[0]), COMMA, float(self.target_mm[1])], self.sender]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Pass":
+    def from_sexp(cls, node: SList) -> Pass:
         _arity(node, 7, cls.FORM)
         kind = _integer(node[1], "the pass kind (always 3)", 0, 255)
         if kind != cls.KIND:
@@ -222,7 +232,7 @@ class Role(Message):
         return [Symbol("role"), self.sender, Symbol(f"0x{self.role_id:06X}")]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Role":
+    def from_sexp(cls, node: SList) -> Role:
         _arity(node, 3, cls.FORM)
         sender = _integer(node[1], "OwnNum", 1, MAX_ROBOT_NUMBER)
         text = _word(node[2], "RoleID")
@@ -258,7 +268,7 @@ class RefereeBox(Message):
         return [Symbol("refereebox"), self.num]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "RefereeBox":
+    def from_sexp(cls, node: SList) -> RefereeBox:
         _arity(node, 2, cls.FORM)
         return cls(_integer(node[1], "Num (a character code)", 0, 127))
 
@@ -299,7 +309,7 @@ class RefereeState(Message):
                 [Symbol("positive-half"), Symbol(self.positive_half.value)]]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "RefereeState":
+    def from_sexp(cls, node: SList) -> RefereeState:
         _arity(node, 7, cls.FORM)
         parts = {}
         for item in node.items[1:]:
@@ -382,7 +392,7 @@ class Init(Message):
                 [Symbol(self.frame)], [Symbol("Myname"), Symbol(self.name)]]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Init":
+    def from_sexp(cls, node: SList) -> Init:
         version = number = team = name = None
         frame_seen = False
         for item in node.items[1:]:
@@ -436,7 +446,7 @@ class Bye(Message):
         return [Symbol("bye")]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Bye":
+    def from_sexp(cls, node: SList) -> Bye:
         _arity(node, 1, cls.FORM)
         return cls()
 
@@ -499,7 +509,7 @@ class Com(Message):
                 f"{fmt(float(self.omega_degps))} {km} {kp} {dm}))").encode("ascii")
 
     @classmethod
-    def decode_fast(cls, data: bytes) -> "Com | None":
+    def decode_fast(cls, data: bytes) -> Com | None:
         """Decode a well-formed ``com`` datagram without building a tree, or return None.
 
         The server receives ten of these every frame; anything unusual (including every error)
@@ -516,7 +526,7 @@ class Com(Message):
             return None
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Com":
+    def from_sexp(cls, node: SList) -> Com:
         _arity(node, 2, cls.FORM)
         body = _list(node[1], "the command (Vel Dir omega KM KP DM)")
         if len(body) not in (3, 6):
@@ -551,7 +561,7 @@ class Say(Message):
         return [Symbol("say"), self.message.to_sexp()]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Say":
+    def from_sexp(cls, node: SList) -> Say:
         _arity(node, 2, cls.FORM)
         return cls(_inner(node[1], SAYABLE, "say"))
 
@@ -609,7 +619,7 @@ class Draw(Message):
         return items
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Draw":
+    def from_sexp(cls, node: SList) -> Draw:
         body = node.items[1:]
         if len(body) > MAX_DRAW_SHAPES:
             raise _fail(node, f"(draw ...) holds at most {MAX_DRAW_SHAPES} shapes, found "
@@ -665,7 +675,7 @@ class InitReply(Message):
         return [Symbol("init"), self.version, self.number, Symbol(self.frame)]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "InitReply":
+    def from_sexp(cls, node: SList) -> InitReply:
         _arity(node, 4, cls.FORM)
         version = _integer(node[1], "the version", 1, 2)
         number = _integer(node[2], "RoboNum", 1, MAX_ROBOT_NUMBER)
@@ -759,7 +769,7 @@ class See(Message):
         return [Symbol("see"), float(self.time_s), [Symbol("RS"), self.rs], *objects]
 
     @classmethod
-    def decode_fast(cls, data: bytes) -> "See | None":
+    def decode_fast(cls, data: bytes) -> See | None:
         """Decode a ``see`` datagram as the server writes it, without building a tree; or
         return None.
 
@@ -807,7 +817,7 @@ class See(Message):
         return cls(time_s, ball, tuple(robots), rs)
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "See":
+    def from_sexp(cls, node: SList) -> See:
         if len(node) < 3:
             raise _fail(node, f"(see ...) needs a time and (RS 1); the form is {cls.FORM}")
         time_s = _number(node[1], "Time")
@@ -893,7 +903,7 @@ class Hear(Message):
         return [Symbol("hear"), float(self.time_s), self.sender, self.message.to_sexp()]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Hear":
+    def from_sexp(cls, node: SList) -> Hear:
         _arity(node, 4, cls.FORM)
         time_s = _number(node[1], "Time")
         sender = _integer(node[2], "IDNum", 1, REFEREE_ID)
@@ -948,7 +958,7 @@ class Geometry(Message):
         return result
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Geometry":
+    def from_sexp(cls, node: SList) -> Geometry:
         _arity(node, 1 + len(cls._PARTS), cls.FORM)
         values: list = []
         for item, (name, count) in zip(node.items[1:], cls._PARTS):
@@ -988,7 +998,7 @@ class Error(Message):
         return [Symbol("error"), Symbol(self.code), Quoted(self.text)]
 
     @classmethod
-    def from_sexp(cls, node: SList) -> "Error":
+    def from_sexp(cls, node: SList) -> Error:
         _arity(node, 3, cls.FORM)
         code = _word(node[1], "CODE")
         if not ERROR_CODE_PATTERN.fullmatch(code):

@@ -19,9 +19,10 @@ from __future__ import annotations
 import dataclasses
 import math
 import struct
+from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import ClassVar, Mapping
+from typing import ClassVar
 
 from google.protobuf import unknown_fields
 from google.protobuf.message import DecodeError
@@ -173,7 +174,7 @@ class LegacyRefereePacket:
                                  self.goals_yellow, self.time_remaining_s)
 
     @classmethod
-    def decode(cls, data: bytes, source: str = "") -> "LegacyRefereePacket":
+    def decode(cls, data: bytes, source: str = "") -> LegacyRefereePacket:
         """Decode 6 bytes.
 
         Args:

@@ -51,7 +51,7 @@ class Atom:
 class SList:
     """A parenthesised list of nodes; ``position`` is the offset of its ``(``."""
 
-    items: tuple["Node", ...]
+    items: tuple[Node, ...]
     position: int
 
     def __len__(self) -> int:

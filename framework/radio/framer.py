@@ -18,9 +18,9 @@ from dataclasses import asdict, dataclass
 from framework.radio.packet import (
     HEADER_SIZE,
     PACKET_SIZE,
-    SLOT_SIZE,
     SLOT_CORRECTED,
     SLOT_OK,
+    SLOT_SIZE,
     SYNC,
     DecodedPacket,
     decode_packet,
@@ -66,7 +66,7 @@ class DecodeStats:
         """Count a packet refused as a whole."""
         self.packets_bad += 1
 
-    def snapshot(self) -> "DecodeStats":
+    def snapshot(self) -> DecodeStats:
         """An independent copy of the current counts."""
         return DecodeStats(**asdict(self))
 

@@ -138,7 +138,7 @@ class SlotFields:
         return self.speed << 24 | self.direction << 16 | (self.omega & 0xFF) << 8 | switches
 
     @classmethod
-    def from_data_word(cls, word: int) -> "SlotFields":
+    def from_data_word(cls, word: int) -> SlotFields:
         """Split a 32-bit data word into fields. An omega byte of 0x80 (-128) reads as -127."""
         omega = word >> 8 & 0xFF
         omega = omega - 256 if omega >= 128 else omega
@@ -156,7 +156,7 @@ class SlotFields:
         )
 
     @classmethod
-    def from_command(cls, cmd: RobotCommand) -> "SlotFields":
+    def from_command(cls, cmd: RobotCommand) -> SlotFields:
         """Quantise a command to wire fields (rounding and saturation rules: docs/radio.md).
 
         Raises:

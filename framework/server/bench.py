@@ -255,7 +255,7 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0,
         "--duration", str(duration_s), stdout=subprocess.PIPE)
     # Only this process (the server), after the load was started: the load stays an ordinary
     # process at the niceness it was started with.
-    from framework.cli import claim_the_machine
+    from framework.process import claim_the_machine
     if not claim_the_machine("kickoff bench server", nice, rt_priority, lock_memory):
         load.kill()
         await load.wait()

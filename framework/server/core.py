@@ -24,13 +24,13 @@ from __future__ import annotations
 import collections
 import logging
 import math
-from dataclasses import dataclass, field as dataclass_field
+from dataclasses import dataclass
+from dataclasses import field as dataclass_field
 from typing import NamedTuple
 
 from framework.protocol import messages as msg
 from framework.protocol.errors import InputError
-from framework.protocol.referee import (LegacyRefereePacket, RefereeTranslator,
-                                        decode_referee)
+from framework.protocol.referee import LegacyRefereePacket, RefereeTranslator, decode_referee
 from framework.protocol.vision import decode_wrapper
 from framework.radio.packet import SLOTS_PER_PACKET, encode_packet
 from framework.server.sessions import Address, Session, SessionTable, format_address

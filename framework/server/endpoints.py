@@ -7,9 +7,11 @@ unicast loopback URL such as ``udp://127.0.0.1:0`` (port 0: the operating system
 
 from __future__ import annotations
 
+import argparse
 import ipaddress
 import socket
 import struct
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from framework.protocol.referee import LEGACY_REFEREE_PORT, REFEREE_GROUP, REFEREE_PORT
@@ -106,3 +108,15 @@ def open_receiver(url: UdpUrl) -> socket.socket:
 def bound_port(sock: socket.socket) -> int:
     """The port a socket is bound to (useful after binding port 0)."""
     return sock.getsockname()[1]
+
+
+def udp_url_or_none(what: str) -> Callable[[str], UdpUrl | None]:
+    """An argparse type for the option ``what``: a ``udp://HOST:PORT`` URL, or ``none`` (off)."""
+    def parse(text: str) -> UdpUrl | None:
+        if text == "none":
+            return None
+        try:
+            return parse_udp_url(text, what)
+        except ValueError as error:
+            raise argparse.ArgumentTypeError(f"{error}; or 'none' to switch it off") from None
+    return parse

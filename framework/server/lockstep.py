@@ -16,13 +16,13 @@ from __future__ import annotations
 import selectors
 import socket
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 from framework.server.core import RadioOut, Send, ServerCore
+from framework.server.endpoints import RECEIVE_BUFFER_BYTES
 from framework.server.sessions import format_address
 from framework.world.state import STOP
-from framework.server.endpoints import RECEIVE_BUFFER_BYTES
 
 FRAME_PERIOD_S = 1.0 / 60.0
 MAX_DATAGRAM_BYTES = 65535
@@ -79,7 +79,7 @@ class LockstepServer:
         self._selector.close()
         self.sock.close()
 
-    def __enter__(self) -> "LockstepServer":
+    def __enter__(self) -> LockstepServer:
         return self
 
     def __exit__(self, *exc) -> None:

@@ -12,8 +12,7 @@ import math
 import numpy as np
 
 from framework.protocol.vision import encode_detection
-from framework.world.detections import (BallDetection, CameraFrame, RobotDetection,
-                                         camera_covers)
+from framework.world.detections import BallDetection, CameraFrame, RobotDetection, camera_covers
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.state import Team
 

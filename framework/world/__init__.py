@@ -1,6 +1,6 @@
 """Field geometry, world-state dataclasses and units (SI inside Python)."""
 
-from framework.world.field import FieldGeometry, field_by_name, FIELD_NAMES
+from framework.world.field import FIELD_NAMES, FieldGeometry, field_by_name
 from framework.world.state import BallState, RobotCommand, RobotState, Team, WorldState
 
 __all__ = [

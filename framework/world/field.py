@@ -87,7 +87,7 @@ class FieldGeometry:
         return math.hypot(depth, lateral) <= self.defense_radius_m
 
     @classmethod
-    def from_table(cls, name: str, table: dict) -> "FieldGeometry":
+    def from_table(cls, name: str, table: dict) -> FieldGeometry:
         """Build a geometry from one TOML table; a missing or unknown key is a clear error."""
         names = {f.name for f in dataclasses.fields(cls)} - {"name"}
         missing = sorted(names - table.keys())

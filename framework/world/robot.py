@@ -28,7 +28,7 @@ _ROBOT_FILE = Path(__file__).with_name("robot.toml")
 
 _RPM_TO_RADPS = math.tau / 60.0
 FREEWHEEL_MODES: tuple[str, ...] = ("synchronous", "diode")
-"""The H-bridge off-phase models :mod:`sim.motor` knows (see ``robot.toml``)."""
+"""The H-bridge off-phase models :mod:`firmware.motor` knows (see ``robot.toml``)."""
 
 
 @dataclass(frozen=True)
@@ -229,7 +229,7 @@ class RobotParameters:
         return self.wheels.traction_coefficient * weight / self.wheels.count
 
     @classmethod
-    def from_table(cls, name: str, table: dict[str, Any]) -> "RobotParameters":
+    def from_table(cls, name: str, table: dict[str, Any]) -> RobotParameters:
         """Build the parameters from one TOML table; a missing or unknown key is a clear error."""
         where = f"robot table [{name}]"
         _check_keys(where, table, {"description", *_GROUPS})

@@ -24,7 +24,7 @@ class Team(enum.Enum):
         return self.value[0]
 
     @property
-    def other(self) -> "Team":
+    def other(self) -> Team:
         """The opposing team."""
         return Team.YELLOW if self is Team.BLUE else Team.BLUE
 

@@ -9,8 +9,16 @@ from __future__ import annotations
 import math
 
 from framework.grading.checks import Check, Verdict, close, pair, real
-from framework.grading.public.danger import (GOAL_POINTS, P, Q, T_DELAY, V_PASS, V_SHOT,
-                                             danger_drawing, reach)
+from framework.grading.public.danger import (
+    GOAL_POINTS,
+    T_DELAY,
+    V_PASS,
+    V_SHOT,
+    P,
+    Q,
+    danger_drawing,
+    reach,
+)
 
 
 def random_reaches(ctx) -> Verdict:

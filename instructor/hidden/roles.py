@@ -11,7 +11,7 @@ from pathlib import Path
 from framework.client import role_table as rt
 from framework.client.geometry import Vec2
 from framework.grading.checks import Check, Verdict
-from framework.grading.public.roles import situation_drawing, symbol, integer, table_data
+from framework.grading.public.roles import integer, situation_drawing, symbol, table_data
 
 SYMBOLS = ("AT1", "AT2", "BG", "PC", "PW1", "PW2", "GD")
 

@@ -29,8 +29,11 @@ sys.path.insert(0, str(HERE.parents[1]))  # the repository: solutions/ is not an
 from framework.client.role_table import TABLE_FILE  # noqa: E402
 from framework.world.field import field_by_name  # noqa: E402
 from framework.world.robot import robot_by_name  # noqa: E402
-from solutions.paper_parameters import (danger_parameters, planning_parameters,  # noqa: E402
-                                        reflective_kick_parameters)
+from solutions.paper_parameters import (  # noqa: E402
+    danger_parameters,
+    planning_parameters,
+    reflective_kick_parameters,
+)
 
 FIELD = field_by_name("ssl2010")
 ROBOT_RADIUS = robot_by_name().body.radius_m

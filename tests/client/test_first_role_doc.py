@@ -3,11 +3,11 @@ that resolves."""
 
 import re
 import tomllib
-from pathlib import Path
 
 from framework.client.team import resolve_team
+from tests.paths import DOCS
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "first-role.md"
+DOC = DOCS / "first-role.md"
 
 
 def blocks(language):

@@ -1,13 +1,13 @@
 """The game layer: every legacy referee character in every state, cell by cell, and set plays."""
 
 import re
-from pathlib import Path
 
 import pytest
 
 from framework.client.game import GameLayer, GameState, SetPlay, next_state
 from framework.protocol.referee import LEGACY_COMMANDS
 from framework.world.state import Team
+from tests.paths import DOCS
 
 O, PRE, SET, IN, H = (GameState.OUT_OF_PLAY, GameState.PRE_SET_PLAY, GameState.SET_PLAY,
                       GameState.IN_PLAY, GameState.HALT)
@@ -44,7 +44,7 @@ def test_transition_cell(char, index):
 
 
 def test_the_docs_table_says_the_same():
-    text = Path(__file__).resolve().parents[2].joinpath("docs", "client.md").read_text()
+    text = DOCS.joinpath("client.md").read_text()
     names = {"out": O, "pre": PRE, "set": SET, "in": IN, "halt": H}
     rows = 0
     for line in text.splitlines():

@@ -15,14 +15,20 @@ import sys
 import pytest
 
 from framework.client.bench import bench_replay
-from framework.client.recording import (FROM_CLIENT, FROM_SERVER, MAGIC, Recorder,
-                                        RecordingError, read_recording)
+from framework.client.recording import (
+    FROM_CLIENT,
+    FROM_SERVER,
+    MAGIC,
+    Recorder,
+    RecordingError,
+    read_recording,
+)
 from framework.client.team import resolve_team
-from tests.client.test_sockets import REPOSITORY, force_start
 from framework.server.core import ServerConfig, ServerCore
 from framework.server.lockstep import LockstepServer
 from framework.server.synthetic import SyntheticScene
 from framework.world.state import Team
+from tests.client.test_sockets import REPOSITORY, force_start
 
 HEADER = {"color": "blue", "number": 2, "team": "solutions", "seed": 7, "field": "ssl2010",
           "defend": "negative", "protocol": 2}
@@ -164,7 +170,7 @@ def test_a_recorded_reference_client_replays_to_the_same_answers(tmp_path):
 
 
 def test_a_match_records_its_clients_only_into_a_folder_with_the_default_client():
-    from framework.grading.match import MatchConfig, play_match
+    from framework.match.runner import MatchConfig, play_match
     with pytest.raises(ValueError, match="needs an output folder"):
         play_match(MatchConfig(blue="baseline", yellow="baseline", record_clients=True))
     with pytest.raises(ValueError, match="default client command only"):

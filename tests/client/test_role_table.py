@@ -6,10 +6,22 @@ from pathlib import Path
 import pytest
 
 from framework.client.geometry import Vec2
-from framework.client.role_table import (TABLE_FILE, Distance, Relation, RoleMemory,
-                                         RoleTableConfig, assign_role, assign_role_with_memory,
-                                         ball_area, distance_class, load_role_table, rank_of,
-                                         ranking, relation_of, role_table)
+from framework.client.role_table import (
+    TABLE_FILE,
+    Distance,
+    Relation,
+    RoleMemory,
+    RoleTableConfig,
+    assign_role,
+    assign_role_with_memory,
+    ball_area,
+    distance_class,
+    load_role_table,
+    rank_of,
+    ranking,
+    relation_of,
+    role_table,
+)
 from framework.world.field import field_by_name
 
 # Table 2 as the paper's text extraction gives it (shared/seeds/000_8386815807bed648.txt, the

@@ -21,9 +21,9 @@ from framework.server.core import ServerConfig, ServerCore
 from framework.server.lockstep import LockstepServer
 from framework.server.synthetic import SyntheticScene
 from framework.world.state import Team
+from tests.paths import REPOSITORY
 
 TEAMS = Path(__file__).with_name("teams")
-REPOSITORY = Path(__file__).resolve().parents[2]
 
 
 def start_client(team: str, number: int, port: int, *extra: str) -> subprocess.Popen:

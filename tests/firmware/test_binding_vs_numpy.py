@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from firmware.binding import FirmwareFleet
+from firmware.motor import MotorModel
 from framework.world.robot import robot_by_name
 from framework.world.state import RobotCommand
 from sim.control import ControlLaw
-from sim.motor import MotorModel
 
 PARAMS = robot_by_name()
 DUTY_TOLERANCE = 2e-4

@@ -17,7 +17,7 @@ sock.sendto(f"(init (version 1) (number {number}) ({color}) (global2) (Myname t{
 while True:
     try:
         data = sock.recv(65535)
-    except socket.timeout:
+    except TimeoutError:
         break
     if data.startswith(b"(see"):
         sock.sendto(b"(com (500 0 30))", server)

@@ -8,15 +8,14 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 
 import pytest
 
 from framework.grading import sandbox
 from framework.grading.checks import EXERCISES
 from framework.grading.grader import GradeOptions, grade_all
+from tests.paths import REPOSITORY
 
-REPO = Path(__file__).resolve().parents[2]
 needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewrap not installed")
 
 EXPECTED = {
@@ -31,7 +30,7 @@ EXPECTED = {
 
 
 def solution_as_submission() -> str:
-    text = (REPO / "solutions" / "danger.py").read_text()
+    text = (REPOSITORY / "solutions" / "danger.py").read_text()
     return re.sub(r"^(\s*(?:from|import)\s+)solutions\.", r"\1exercises.", text, flags=re.M)
 
 
@@ -42,7 +41,7 @@ def graded(tmp_path_factory):
     for name in EXPECTED:
         (subs / name).mkdir(parents=True)
     (subs / "correct" / "danger.py").write_text(solution_as_submission())
-    (subs / "stub" / "danger.py").write_text((REPO / "exercises" / "danger.py").read_text())
+    (subs / "stub" / "danger.py").write_text((REPOSITORY / "exercises" / "danger.py").read_text())
     wrong = solution_as_submission().replace(
         "time_s = math.dist(goalkeeper, ball) / p.shoot_speed_mps - p.time_delay_s",
         "time_s = math.dist(goalkeeper, ball) / p.shoot_speed_mps")

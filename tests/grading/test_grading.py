@@ -14,13 +14,13 @@ from pathlib import Path
 
 import pytest
 
+from framework.course.release import write_release
 from framework.grading import sandbox
 from framework.grading.checks import EXERCISES
 from framework.grading.grader import GradeOptions, grade_all
-from framework.grading.release import write_release
 from framework.grading.sandbox import Limits
+from tests.paths import REPOSITORY
 
-REPO = Path(__file__).resolve().parents[2]
 SUBMISSIONS = Path(__file__).parent / "submissions" / "kicking"
 needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewrap not installed")
 
@@ -45,7 +45,7 @@ EXPECTED = {
 
 
 def solution_as_submission() -> str:
-    text = (REPO / "solutions" / "kicking.py").read_text()
+    text = (REPOSITORY / "solutions" / "kicking.py").read_text()
     return re.sub(r"^(\s*(?:from|import)\s+)solutions\.", r"\1exercises.", text, flags=re.M)
 
 
@@ -66,8 +66,8 @@ def graded(tmp_path_factory):
     listener.listen(5)
     listener.setblocking(False)
     port = listener.getsockname()[1]
-    victims = [str(subs / "correct" / "kicking.py"), str(REPO / "solutions" / "kicking.py"),
-               str(REPO / "instructor" / "hidden" / "kicking.py")]
+    victims = [str(subs / "correct" / "kicking.py"), str(REPOSITORY / "solutions" / "kicking.py"),
+               str(REPOSITORY / "instructor" / "hidden" / "kicking.py")]
     grade_files = [str(out / "grades" / "correct.json"), str(out / "grades" / "tamper.json")]
     (subs / "writing_outside" / "targets.py").write_text(f"PATHS = {victims!r}\n")
     (subs / "tamper" / "targets.py").write_text(f"PATHS = {grade_files!r}\n")
@@ -154,16 +154,16 @@ def test_exports_agree_with_the_grade_files(graded):
     assert {t["visibility"] for t in results["tests"]} == {"visible", "after_published"}
     page = (out / "feedback" / "partly_right.html").read_text()
     assert "10 of 18 points" in page and "data:image/png;base64," in page
-    hidden_source = (REPO / "instructor" / "hidden" / "kicking.py").read_text()
+    hidden_source = (REPOSITORY / "instructor" / "hidden" / "kicking.py").read_text()
     assert "def random_cases" not in page and "uniform(-1.2, 1.2)" not in page
     assert "def random_cases" in hidden_source
 
 
 @needs_bwrap
 def test_gradebook_holds_manual_scores_that_autograde_does_not_overwrite(graded):
+    import nbformat
     from nbgrader.api import Gradebook
     from nbgrader.preprocessors import SaveAutoGrades
-    import nbformat
 
     url = f"sqlite:///{graded['out'] / 'gradebook.db'}"
     with Gradebook(url) as gradebook:
@@ -233,7 +233,7 @@ print(out)
     listener = socket.socket()
     listener.bind(("127.0.0.1", 0))
     listener.listen(1)
-    code = script % (str(REPO / "framework"), str(REPO / "solutions"), listener.getsockname()[1])
+    code = script % (str(REPOSITORY / "framework"), str(REPOSITORY / "solutions"), listener.getsockname()[1])
     import signal
     process = sandbox.start([sys.executable, "-c", code], work, "bwrap", slot=5,
                             limits=Limits(processes=16, file_bytes=2**20),
@@ -262,7 +262,7 @@ def test_release_holds_no_solution_region_and_no_hidden_check(tmp_path):
     text = "\n".join(p.read_text(errors="replace") for p in files if p.suffix in (".py", ".md",
                                                                                   ".toml", ".txt"))
     outside, regions = set(), []
-    for solution in sorted((REPO / "solutions").glob("*.py")):
+    for solution in sorted((REPOSITORY / "solutions").glob("*.py")):
         lines = solution.read_text().splitlines()
         inside, region = False, []
         regions.append((solution, region))
@@ -279,7 +279,7 @@ def test_release_holds_no_solution_region_and_no_hidden_check(tmp_path):
         for line in region:
             if len(line) > 12 and line not in outside and not line.startswith("#"):
                 assert line not in text, f"{solution.name}: solution line leaked: {line}"
-    for hidden in (REPO / "instructor" / "hidden").glob("*.py"):
+    for hidden in (REPOSITORY / "instructor" / "hidden").glob("*.py"):
         for line in hidden.read_text().splitlines():
             if line.strip().startswith("def "):
                 assert line not in text, f"hidden check leaked: {line}"

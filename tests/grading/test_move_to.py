@@ -28,8 +28,8 @@ from framework.grading.grader import GradeOptions, grade_all
 from framework.grading.runner import StudentSession
 from framework.grading.sandbox import Limits
 from framework.grading.scenarios import MoveToScenario, judge, random_scenario, run_move_to
+from tests.paths import REPOSITORY
 
-REPO = Path(__file__).resolve().parents[2]
 SUBMISSIONS = Path(__file__).parent / "submissions" / "move_to"
 needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewrap not installed")
 
@@ -55,7 +55,7 @@ EXPECTED = {
 
 
 def solution_as_submission() -> str:
-    text = (REPO / "solutions" / "planning.py").read_text()
+    text = (REPOSITORY / "solutions" / "planning.py").read_text()
     return re.sub(r"^(\s*(?:from|import)\s+)solutions\.", r"\1exercises.", text, flags=re.M)
 
 
@@ -63,7 +63,7 @@ def solution_as_submission() -> str:
 def graded(tmp_path_factory):
     root = tmp_path_factory.mktemp("move_to")
     subs, out = root / "submissions", root / "out"
-    stub = (REPO / "exercises" / "planning.py").read_text()
+    stub = (REPOSITORY / "exercises" / "planning.py").read_text()
     shutil.copytree(SUBMISSIONS, subs)
     for name in set(EXPECTED) - {p.name for p in SUBMISSIONS.iterdir()}:
         (subs / name).mkdir(parents=True)
@@ -159,7 +159,7 @@ def test_kickoff_check_move_to_prints_the_scenarios_and_saves_pictures(tmp_path)
     (mine / "planning.py").write_text(solution_as_submission())
     result = subprocess.run([sys.executable, "-m", "framework.cli", "check", "move_to",
                              "--dir", str(mine), "--pictures", str(tmp_path / "pics")],
-                            capture_output=True, text=True, cwd=REPO, timeout=120)
+                            capture_output=True, text=True, cwd=REPOSITORY, timeout=120)
     assert result.returncode == 0, result.stdout + result.stderr
     assert "move_to: 8 of 8 points" in result.stdout
     assert "PASS scenario: a wall of three robots [2/2]" in result.stdout
@@ -172,10 +172,10 @@ def test_kickoff_check_move_to_prints_the_scenarios_and_saves_pictures(tmp_path)
 def test_kickoff_check_saves_the_replay_of_a_failed_scenario(tmp_path):
     mine = tmp_path / "exercises"
     mine.mkdir()
-    (mine / "planning.py").write_text((REPO / "exercises" / "planning.py").read_text())
+    (mine / "planning.py").write_text((REPOSITORY / "exercises" / "planning.py").read_text())
     result = subprocess.run([sys.executable, "-m", "framework.cli", "check", "move_to",
                              "--dir", str(mine), "--pictures", str(tmp_path / "pics")],
-                            capture_output=True, text=True, cwd=REPO, timeout=120)
+                            capture_output=True, text=True, cwd=REPOSITORY, timeout=120)
     assert result.returncode == 1, result.stdout + result.stderr   # the stub fails some
     assert "FAIL scenario: one robot in the way [0/2]" in result.stdout
     assert "touched the obstacle robot at (0.00, 0.00)" in result.stdout

@@ -22,8 +22,9 @@ from pathlib import Path
 
 import pytest
 
-REPO = Path(__file__).resolve().parents[2]
-NOTEBOOKS = REPO / "solutions" / "notebooks"
+from tests.paths import REPOSITORY
+
+NOTEBOOKS = REPOSITORY / "solutions" / "notebooks"
 NAMES = ("kicking", "safety", "danger", "planning", "roles")
 GRADED = {  # grade cell -> points, per notebook (read off build.py by hand)
     "kicking": {"residual_tests": 2, "newton_tests": 3},

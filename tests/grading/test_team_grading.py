@@ -37,8 +37,8 @@ from framework.grading.checks import EXERCISES
 from framework.grading.grader import GradeOptions, grade_all
 from framework.grading.public import team
 from framework.grading.team_match import init_allowed
+from tests.paths import REPOSITORY
 
-REPO = Path(__file__).resolve().parents[2]
 SUBMISSIONS = Path(__file__).parent / "submissions" / "team"
 FAULTS = {  # submission -> (label, what the reason must name)
     "raising": ("crash", "ZeroDivisionError"),
@@ -65,7 +65,7 @@ def as_submission(text: str) -> str:
 def reference_team(folder: Path) -> None:
     """Every solutions/*.py as a submission (a submission may bring any file of exercises/)."""
     folder.mkdir(parents=True)
-    for path in sorted((REPO / "solutions").glob("*.py")):
+    for path in sorted((REPOSITORY / "solutions").glob("*.py")):
         (folder / path.name).write_text(as_submission(path.read_text()))
 needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewrap not installed")
 
@@ -92,7 +92,7 @@ def graded(tmp_path_factory):
     port = listener.getsockname()[1]
     shutil.copytree(SUBMISSIONS, subs)
     (subs / "socket" / "targets.py").write_text(f"PORT = {port}\n")
-    stub = (REPO / "exercises" / "roles.py").read_text()
+    stub = (REPOSITORY / "exercises" / "roles.py").read_text()
     (subs / "prober").mkdir(parents=True)
     (subs / "prober" / "roles.py").write_text(stub + PROBE.format(port=port))
     (subs / "crashing").mkdir()
@@ -202,8 +202,8 @@ def test_each_faulty_team_gets_its_label_its_robot_stands_still_and_the_match_go
 
 
 def test_the_generated_stub_roles_keep_the_role_contract():
-    from framework.client.checks import check_role
     import exercises.roles as stub
+    from framework.client.checks import check_role
 
     for name in ("AttackerRole", "BallGetterRole", "SupportRole", "PassCutterRole",
                  "PassWaiterRole", "PassWaiter2Role", "GoalDefenderRole", "GoalkeeperRole"):
@@ -227,7 +227,7 @@ def test_without_a_sandbox_each_robots_relay_gets_its_own_port(tmp_path):
         relays.append(subprocess.Popen(
             [sys.executable, "-m", "framework.grading.team_match", "relay", "--fd",
              str(inside.fileno()), "--port", "0", "--", sys.executable, "-c", client,
-             RELAY_ADDRESS], pass_fds=(inside.fileno(),), stdout=subprocess.PIPE, cwd=REPO))
+             RELAY_ADDRESS], pass_fds=(inside.fileno(),), stdout=subprocess.PIPE, cwd=REPOSITORY))
         inside.close()
         pairs.append(outside)
     for outside in pairs:

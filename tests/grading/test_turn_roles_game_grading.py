@@ -10,15 +10,14 @@ from __future__ import annotations
 
 import json
 import re
-from pathlib import Path
 
 import pytest
 
 from framework.grading import sandbox
 from framework.grading.checks import EXERCISES
 from framework.grading.grader import GradeOptions, grade_all
+from tests.paths import REPOSITORY
 
-REPO = Path(__file__).resolve().parents[2]
 needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewrap not installed")
 
 FILES = {"turn": "turning.py", "roles": "role_assignment.py", "game": "game_layer.py"}
@@ -50,7 +49,7 @@ MISTAKES = {
 
 
 def solution_as_submission(name: str) -> str:
-    text = (REPO / "solutions" / name).read_text()
+    text = (REPOSITORY / "solutions" / name).read_text()
     return re.sub(r"^(\s*(?:from|import)\s+)solutions\.", r"\1exercises.", text, flags=re.M)
 
 
@@ -61,7 +60,7 @@ def graded(request, tmp_path_factory):
     root = tmp_path_factory.mktemp(exercise)
     subs, out = root / "submissions", root / "out"
     texts = {"correct": solution_as_submission(file),
-             "stub": (REPO / "exercises" / file).read_text()}
+             "stub": (REPOSITORY / "exercises" / file).read_text()}
     for (ex, student), (old, new) in MISTAKES.items():
         if ex == exercise:
             assert old in texts["correct"], old
@@ -92,5 +91,5 @@ def test_each_submission_gets_its_expected_grade(graded):
 def test_the_student_modules_do_not_import_the_reference_layers():
     for file in FILES.values():
         for folder in ("solutions", "exercises"):
-            text = (REPO / folder / file).read_text()
+            text = (REPOSITORY / folder / file).read_text()
             assert "framework.client" not in text and "import framework" not in text, file

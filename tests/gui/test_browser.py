@@ -9,8 +9,6 @@ import time
 
 import pytest
 
-from tests.gui.conftest import shoot
-
 from framework.gui.server import GuiServer, ServerFeed, SimFeed
 from framework.protocol import messages as msg
 from framework.radio.packet import decode_packet
@@ -22,6 +20,7 @@ from framework.world.field import field_by_name
 from framework.world.state import Team
 from sim.realtime import RealtimeSimulator
 from sim.simulator import SimConfig, Simulator
+from tests.gui.conftest import shoot
 
 BLUE_RGB = (0x2F, 0x6F, 0xDF)
 YELLOW_RGB = (0xF2, 0xD2, 0x1B)
@@ -107,7 +106,7 @@ def _radio_slots(sink: socket.socket, number: int, want, timeout_s: float = 5.0)
         sink.settimeout(max(0.01, deadline - time.monotonic()))
         try:
             data = sink.recv(64)
-        except socket.timeout:
+        except TimeoutError:
             break
         packet = decode_packet(data)
         if packet.team is not Team.BLUE or packet.page != 0:

@@ -1,13 +1,13 @@
 """Every example in docs/protocol.md decodes, and re-encodes to a message that decodes the same."""
 
 import re
-from pathlib import Path
 
 import pytest
 
 from framework.protocol import messages as msg
+from tests.paths import DOCS
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "protocol.md"
+DOC = DOCS / "protocol.md"
 EXAMPLES = re.findall(r"```sexp (client|server)\n(.*?)\n```", DOC.read_text(), re.S)
 
 

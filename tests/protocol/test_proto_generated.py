@@ -14,8 +14,8 @@ from google.protobuf import descriptor_pb2
 pytest.importorskip("grpc_tools", reason="grpcio-tools (a dev dependency) regenerates the code")
 
 from framework.protocol.proto import generate  # noqa: E402  (after the skip on purpose)
+from tests.paths import REPOSITORY
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
 _VERSION_LINE = re.compile(r"^# Protobuf Python Version: (\S+)$", re.MULTILINE)
 _SERIALIZED = re.compile(r"AddSerializedFile\((b'.*?')\)\n", re.DOTALL)
 
@@ -63,7 +63,7 @@ def test_committed_module_is_byte_identical_to_a_regeneration(regenerated, name)
 
 
 def test_runtime_pin_is_at_least_the_gencode_version():
-    dependencies = tomllib.loads((REPO_ROOT / "pyproject.toml").read_text())["project"][
+    dependencies = tomllib.loads((REPOSITORY / "pyproject.toml").read_text())["project"][
         "dependencies"]
     (pin,) = [dep for dep in dependencies if re.match(r"protobuf\b", dep)]
     lower = re.search(r">=\s*([\d.]+)", pin)

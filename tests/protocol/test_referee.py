@@ -5,7 +5,6 @@ from __future__ import annotations
 import ast
 import dataclasses
 import struct
-from pathlib import Path
 
 import pytest
 from hypothesis import given, settings
@@ -28,6 +27,7 @@ from framework.protocol.referee import (
     encode_referee,
 )
 from framework.world.state import Team
+from tests.paths import DOCS
 
 # ---------------------------------------------------------------------------------- legacy
 
@@ -373,7 +373,7 @@ def test_legacy_packets_pass_their_character_once_per_counter():
 
 # ------------------------------------------------------------- docs/wire-formats.md agrees
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "wire-formats.md"
+DOC = DOCS / "wire-formats.md"
 
 
 def doc_table(heading: str) -> list[list[str]]:

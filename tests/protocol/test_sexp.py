@@ -1,11 +1,21 @@
 """The generic S-expression reader/writer: awkward strings, positions, limits."""
 
 import pytest
-from hypothesis import given, strategies as st
+from hypothesis import given
+from hypothesis import strategies as st
 
 from framework.protocol.errors import SexpError
-from framework.protocol.sexp import (MAX_DEPTH, MAX_TEXT_LENGTH, Atom, Quoted, SList, Symbol,
-                                     dumps, format_float, parse)
+from framework.protocol.sexp import (
+    MAX_DEPTH,
+    MAX_TEXT_LENGTH,
+    Atom,
+    Quoted,
+    SList,
+    Symbol,
+    dumps,
+    format_float,
+    parse,
+)
 
 # Strings that must read and write back to the same tree (text compared after one normalisation).
 AWKWARD = [

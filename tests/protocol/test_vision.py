@@ -24,7 +24,6 @@ from framework.world.detections import BallDetection, CameraFrame, RobotDetectio
 from framework.world.field import field_by_name
 from framework.world.state import Team
 
-
 # --- protobuf wire bytes written by hand (https://protobuf.dev/programming-guides/encoding/) ---
 
 def varint(value: int) -> bytes:

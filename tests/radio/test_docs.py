@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path
 
-from framework.radio import SYNC, decode_slot, encode_packet, encode_slot, ecc, header_byte
+from framework.radio import SYNC, decode_slot, ecc, encode_packet, encode_slot, header_byte
 from framework.radio.make_vectors import VECTORS_PATH
 from framework.world.state import RobotCommand, Team
+from tests.paths import DOCS
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "radio.md"
+DOC = DOCS / "radio.md"
 
 
 def doc_text() -> str:

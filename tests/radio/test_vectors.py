@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from framework.protocol.errors import RadioDecodeError
-from framework.radio import SYNC, SlotFields, decode_packet, decode_slot, encode_fields, ecc
+from framework.radio import SYNC, SlotFields, decode_packet, decode_slot, ecc, encode_fields
 from framework.radio.make_vectors import VECTORS_PATH, main, render
 from framework.world.state import RobotCommand
 

@@ -5,8 +5,12 @@ import math
 import pytest
 
 from framework.protocol import messages as msg
-from framework.protocol.referee import (LegacyRefereePacket, RefereeState, RefereeTeamInfo,
-                                        encode_referee)
+from framework.protocol.referee import (
+    LegacyRefereePacket,
+    RefereeState,
+    RefereeTeamInfo,
+    encode_referee,
+)
 from framework.radio.packet import decode_packet
 from framework.server.core import ServerConfig, ServerCore
 from framework.server.synthetic import SyntheticScene

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import re
 import shlex
-from pathlib import Path
 
 from framework.cli import build_parser
+from tests.paths import DOCS
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "server.md"
+DOC = DOCS / "server.md"
 
 
 def _command_lines() -> list[str]:

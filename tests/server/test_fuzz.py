@@ -7,7 +7,8 @@ nothing raised, every rejection was counted, nobody but the honest client change
 no output went to an address that has not spoken to the server.
 """
 
-from hypothesis import HealthCheck, given, settings, strategies as st
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from framework.protocol import messages as msg
 from framework.server.core import ServerConfig, ServerCore

@@ -21,7 +21,7 @@ def answering_client(port, number, team, stop, log, slow_every=0):
     while not stop.is_set():
         try:
             data, _ = sock.recvfrom(65535)
-        except socket.timeout:
+        except TimeoutError:
             continue
         message = msg.decode_server(data)
         if isinstance(message, msg.See):
@@ -186,7 +186,7 @@ def _hears_at_robot_3(order):
         while True:
             try:
                 heard.append(socks[3].recvfrom(65535)[0])
-            except socket.timeout:
+            except TimeoutError:
                 break
         for sock in socks.values():
             sock.close()

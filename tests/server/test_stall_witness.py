@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
-from framework.server.bench import (read_cpu_times, read_major_faults, read_run_queue_wait,
-                                    stall_witness)
+from framework.server.bench import (
+    read_cpu_times,
+    read_major_faults,
+    read_run_queue_wait,
+    stall_witness,
+)
 
 # The first line of Linux's /proc/stat (proc(5)): user nice system idle iowait irq softirq steal
 # guest guest_nice, in USER_HZ (100 per second).

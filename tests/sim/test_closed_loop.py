@@ -13,7 +13,8 @@ import numpy as np
 import pytest
 
 from framework.world.robot import robot_by_name
-from sim.control import ControlLaw, step_response_table
+from sim.control import ControlLaw
+from sim.control_figures import step_response_table
 from sim.plant import RigidBodyPlant, closed_loop, constant_commands, step_metrics
 
 PARAMS = robot_by_name()

@@ -1,7 +1,7 @@
 """docs/control.md against the code: its tables and printed outputs are what the code produces.
 
-The page quotes command outputs (the step-response table of ``python -m sim.control``, the motor
-summary of ``python -m sim.motor``) and a gain-sweep code block with its table. These tests rerun
+The page quotes command outputs (the step-response table of ``python -m sim.control_figures``, the motor
+summary of ``python -m firmware.motor``) and a gain-sweep code block with its table. These tests rerun
 them and compare, so the page cannot drift from the code unnoticed.
 """
 
@@ -11,16 +11,17 @@ import contextlib
 import io
 import math
 import re
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from firmware import motor
 from framework.world.robot import robot_by_name
-from sim import motor
-from sim.control import ControlLaw, kinematics_matrix, least_squares_matrix, step_response_table
+from sim.control import ControlLaw, kinematics_matrix, least_squares_matrix
+from sim.control_figures import step_response_table
+from tests.paths import DOCS
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "control.md"
+DOC = DOCS / "control.md"
 TEXT = DOC.read_text(encoding="utf-8")
 
 
@@ -56,7 +57,7 @@ def test_gain_sweep_table_is_what_its_code_block_prints():
 
 
 def test_motor_summary_block_is_what_sim_motor_prints():
-    block = code_block_after("python -m sim.motor` prints these", "")
+    block = code_block_after("python -m firmware.motor` prints these", "")
     quoted = block.split("\n", 1)[1]  # drop the "$ ..." command line
     out = io.StringIO()
     with contextlib.redirect_stdout(out):

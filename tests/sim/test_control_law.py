@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from firmware.motor import lookup_duty
 from framework.world.robot import robot_by_name
 from framework.world.state import RobotCommand
 from sim.control import (
@@ -22,7 +23,6 @@ from sim.control import (
     saturation_scales,
     wheel_forces,
 )
-from sim.motor import lookup_duty
 
 PARAMS = robot_by_name()
 

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "simulator.md"
+from tests.paths import DOCS
+
+DOC = DOCS / "simulator.md"
 
 
 def test_every_python_example_in_the_simulator_page_runs():

@@ -16,9 +16,9 @@ import math
 import numpy as np
 import pytest
 
+from firmware.motor import MotorModel
 from framework.world.robot import robot_by_name
 from sim.control import ControlLaw
-from sim.motor import MotorModel
 from sim.physics import PhysicsWorld
 from sim.physics_config import BallConfig, DriveConfig, PhysicsConfig
 

@@ -9,8 +9,13 @@ import numpy as np
 import pytest
 
 from sim.physics import PhysicsWorld
-from sim.physics_config import (BallConfig, DriveConfig, PhysicsConfig, RobotBodyConfig,
-                                truncated_disc_moment)
+from sim.physics_config import (
+    BallConfig,
+    DriveConfig,
+    PhysicsConfig,
+    RobotBodyConfig,
+    truncated_disc_moment,
+)
 
 UNDAMPED = PhysicsConfig(ball=BallConfig(0.0, 0.0),
                          drive=DriveConfig(linear_damping_n_per_mps=0.0))

@@ -10,16 +10,28 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
-from pathlib import Path
 
 import pytest
 
-from framework.protocol.referee import (LegacyRefereePacket, RefereeTranslator, decode_referee,
-                                        encode_referee)
+from framework.protocol.referee import (
+    LegacyRefereePacket,
+    RefereeTranslator,
+    decode_referee,
+    encode_referee,
+)
 from framework.world.field import field_by_name
 from framework.world.state import BallState, RobotState, Team
-from sim.referee import (FOULS, AutoReferee, EventKind, Phase, Placement, RefereeConfig,
-                         RefereeView, defense_area_distance)
+from sim.referee import (
+    FOULS,
+    AutoReferee,
+    EventKind,
+    Phase,
+    Placement,
+    RefereeConfig,
+    RefereeView,
+    defense_area_distance,
+)
+from tests.paths import DOCS
 
 DT = 1.0 / 60.0
 FIELD = field_by_name("ssl2010")
@@ -29,7 +41,7 @@ FAST = RefereeConfig(half_duration_s=60.0, half_time_break_s=5.0, stop_duration_
                      stop_grace_s=0.25, prepare_min_s=0.1, prepare_timeout_s=1.0,
                      ready_timeout_s=2.0, no_progress_time_s=3.0)
 BLUE, YELLOW = Team.BLUE, Team.YELLOW
-DOC = Path(__file__).resolve().parents[2] / "docs" / "referee.md"
+DOC = DOCS / "referee.md"
 
 
 def bot(team: Team, robot_id: int, x: float, y: float, vx: float = 0.0,

@@ -9,15 +9,15 @@ import threading
 import numpy as np
 import pytest
 
+from firmware.binding import FirmwareFleet
 from framework.protocol.logfile import LogReader, MessageType
 from framework.protocol.referee import decode_referee
 from framework.protocol.vision import decode_wrapper
 from framework.radio.packet import encode_packet
 from framework.server.core import ServerConfig, ServerCore
 from framework.server.lockstep import LockstepServer
-from framework.world.state import RobotCommand, Team
-from firmware.binding import FirmwareFleet
 from framework.world.robot import robot_by_name
+from framework.world.state import RobotCommand, Team
 from sim.lockstep import LockstepMatch
 from sim.physics import PhysicsWorld
 from sim.physics_config import PhysicsConfig
@@ -241,7 +241,7 @@ class _Client(threading.Thread):
         while self.running:
             try:
                 data = self.sock.recv(65535)
-            except (socket.timeout, OSError):
+            except (TimeoutError, OSError):
                 return
             if data.startswith(b"(see"):
                 self.sees += 1

@@ -11,9 +11,18 @@ import math
 import pytest
 
 from framework.world.field import field_by_name
-from solutions.danger import (defense_line_point, direct_lines, direct_reach,
-                              goal_dividing_points, goalkeeper_position, indirect_lines,
-                              indirect_reach, owner_of_ball, place_defenders, select_values)
+from solutions.danger import (
+    defense_line_point,
+    direct_lines,
+    direct_reach,
+    goal_dividing_points,
+    goalkeeper_position,
+    indirect_lines,
+    indirect_reach,
+    owner_of_ball,
+    place_defenders,
+    select_values,
+)
 from solutions.paper_parameters import danger_parameters
 
 FIELD = field_by_name("ssl2010")

@@ -1,11 +1,12 @@
 """Every Python example in docs/algorithms/ runs, and its assertions hold."""
 
 import re
-from pathlib import Path
 
 import pytest
 
-DOCS = Path(__file__).resolve().parents[2] / "docs" / "algorithms"
+from tests.paths import DOCS
+
+DOCS = DOCS / "algorithms"
 PAGES = sorted(DOCS.glob("*.md"))
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.DOTALL | re.MULTILINE)
 

@@ -9,8 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
-from solutions.kicking import (plain_kick, reflect_ball, reflective_kick_pose,
-                               solve_reflective_kick)
+from solutions.kicking import plain_kick, reflect_ball, reflective_kick_pose, solve_reflective_kick
 from solutions.paper_parameters import reflective_kick_parameters
 
 E1, E2, A = 0.65, 0.34, 2.0  # the paper's values, typed in again on purpose

@@ -5,8 +5,12 @@ import math
 import pytest
 
 from solutions.inputs import require_point, require_points
-from solutions.paper_parameters import (PARAMETERS_FILE, danger_parameters, load_parameters,
-                                        planning_parameters)
+from solutions.paper_parameters import (
+    PARAMETERS_FILE,
+    danger_parameters,
+    load_parameters,
+    planning_parameters,
+)
 
 
 def test_radii_come_from_the_robot_and_field_files():

@@ -8,9 +8,21 @@ from hypothesis import strategies as st
 
 from framework.world.field import field_by_name
 from solutions.paper_parameters import planning_parameters
-from solutions.planning import (DETOUR, DIRECT, NO_PATH, TARGET_MOVED, find_paths,
-                                first_obstacle, follow_path, heading_to, inflate_obstacles,
-                                obstacle_groups, plan_path, turn_rate, visibility_shortcut)
+from solutions.planning import (
+    DETOUR,
+    DIRECT,
+    NO_PATH,
+    TARGET_MOVED,
+    find_paths,
+    first_obstacle,
+    follow_path,
+    heading_to,
+    inflate_obstacles,
+    obstacle_groups,
+    plan_path,
+    turn_rate,
+    visibility_shortcut,
+)
 
 R = 0.0875 + 0.0875 + 0.02   # grown radius: robot + our robot + margin = 0.195 m
 BOX = 0.2                    # half size of the AABB step B follows: 0.195 + 0.005 clearance

@@ -13,14 +13,35 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from framework.student import (Ball, Command, GameInfo, GameState, PassMessage, Robot, SetPlay,
-                               Team, Vec2, World, check_role, field_by_name)
+from framework.student import (
+    Ball,
+    Command,
+    GameInfo,
+    GameState,
+    PassMessage,
+    Robot,
+    SetPlay,
+    Team,
+    Vec2,
+    World,
+    check_role,
+    field_by_name,
+)
 from sim.referee import defense_area_distance
 from solutions import roles
 from solutions.kicking import reflective_kick_parameters, reflective_kick_pose
 from solutions.set_plays import KICKOFF_FORMATION
-from solutions.skills import (GoTo, Kick, around_circle, go_to, goalkeepers_ball, kick_ball,
-                              off_ball_spot, out_of_defense_areas, safe_kick_power)
+from solutions.skills import (
+    GoTo,
+    Kick,
+    around_circle,
+    go_to,
+    goalkeepers_ball,
+    kick_ball,
+    off_ball_spot,
+    out_of_defense_areas,
+    safe_kick_power,
+)
 
 FIELD = field_by_name()
 GOAL_X = -3.025

@@ -5,8 +5,15 @@ import math
 import pytest
 
 from framework.world.field import field_by_name
-from solutions.safety import (best_course, best_reflective_course, goal_mouth_targets, goal_posts,
-                              perpendicular_foot, reflective_course_safety, value_of_safety)
+from solutions.safety import (
+    best_course,
+    best_reflective_course,
+    goal_mouth_targets,
+    goal_posts,
+    perpendicular_foot,
+    reflective_course_safety,
+    value_of_safety,
+)
 
 
 def test_feet_and_perpendiculars_by_hand():

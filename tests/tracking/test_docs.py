@@ -4,14 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import re
-from pathlib import Path
 
 import pytest
 
 from framework.tracking import MergeConfig, TrackerConfig
 from framework.world.detections import BallDetection, CameraFrame
+from tests.paths import DOCS
 
-DOC = Path(__file__).resolve().parents[2] / "docs" / "tracking.md"
+DOC = DOCS / "tracking.md"
 
 
 def documented_defaults() -> dict[str, float]:

@@ -8,8 +8,7 @@ from __future__ import annotations
 import math
 
 from framework.grading.checks import Check, Verdict, close
-from framework.grading.scenarios import (MoveToScenario, grown_obstacles, read_path,
-                                         scenario_check)
+from framework.grading.scenarios import MoveToScenario, grown_obstacles, read_path, scenario_check
 
 
 def straight_line_when_free(ctx) -> Verdict:

@@ -87,10 +87,14 @@ def _fault_labels(folder, color: str, robots: int) -> dict[str, int]:
 
 def match_against_baseline(color: Team):
     def check(ctx) -> Verdict:
-        from framework.grading.match import MatchConfig, play_match
         from framework.grading.runner import prepare_work
-        from framework.grading.team_match import (STUDENT, SandboxedTeam, client_command,
-                                                  team_imports)
+        from framework.grading.team_match import (
+            STUDENT,
+            SandboxedTeam,
+            client_command,
+            team_imports,
+        )
+        from framework.match.runner import MatchConfig, play_match
 
         session = ctx.session
         plan = PLAN

@@ -23,8 +23,9 @@ import sys
 import tempfile
 from pathlib import Path
 
+from framework.paths import REPOSITORY
+
 PROTO_DIR = Path(__file__).resolve().parent
-REPO_ROOT = PROTO_DIR.parents[2]
 PROTO_FILES: tuple[str, ...] = ("ssl_vision.proto", "ssl_referee.proto")
 GENERATED_SUFFIXES: tuple[str, ...] = ("_pb2.py", "_pb2.pyi")
 
@@ -55,13 +56,13 @@ def generate(out_dir: Path | None = None) -> list[Path]:
 
     target = PROTO_DIR if out_dir is None else Path(out_dir)
     target.mkdir(parents=True, exist_ok=True)
-    relative = PROTO_DIR.relative_to(REPO_ROOT)
+    relative = PROTO_DIR.relative_to(REPOSITORY)
     with tempfile.TemporaryDirectory() as tmp:
         # Absolute file names under the include path: protoc registers each file under its path
         # relative to the include path, wherever this command runs from.
         code = protoc.main([
             "protoc",
-            f"--proto_path={REPO_ROOT}",
+            f"--proto_path={REPOSITORY}",
             f"--python_out={tmp}",
             f"--pyi_out={tmp}",
             *(str(PROTO_DIR / name) for name in PROTO_FILES),

@@ -9,9 +9,15 @@ from pathlib import Path
 
 import pytest
 
-from framework.grading.exercises import (EXERCISES_DIR, SOLUTIONS_DIR, ExerciseError,
-                                         check_up_to_date, generate, header_line,
-                                         strip_solutions)
+from framework.course.exercises import (
+    EXERCISES_DIR,
+    SOLUTIONS_DIR,
+    ExerciseError,
+    check_up_to_date,
+    generate,
+    header_line,
+    strip_solutions,
+)
 
 
 def strip(source: str) -> str:

@@ -36,7 +36,7 @@ Errors (nested BEGIN, END without BEGIN, a region left open at the end of the fi
 that is not on a comment line of its own, a default that cannot be chosen, a stub that does not
 parse) are :class:`ExerciseError` with ``file:line``.
 
-Run it as ``kickoff exercises`` or ``python -m framework.grading.exercises`` from the repository.
+Run it as ``kickoff exercises`` or ``python -m framework.course.exercises`` from the repository.
 """
 
 from __future__ import annotations
@@ -51,9 +51,10 @@ import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
-SOLUTIONS_DIR = REPO / "solutions"
-EXERCISES_DIR = REPO / "exercises"
+from framework.paths import REPOSITORY
+
+SOLUTIONS_DIR = REPOSITORY / "solutions"
+EXERCISES_DIR = REPOSITORY / "exercises"
 
 BEGIN_RE = re.compile(r"^(?P<indent>[ \t]*)#+[ \t]*BEGIN SOLUTION[ \t]*$")
 END_RE = re.compile(r"^[ \t]*#+[ \t]*END SOLUTION[ \t]*$")
@@ -410,7 +411,7 @@ def check_up_to_date(solutions: Path = SOLUTIONS_DIR, exercises: Path = EXERCISE
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m framework.grading.exercises [--check]``."""
+    """``python -m framework.course.exercises [--check]``."""
     parser = argparse.ArgumentParser(prog="kickoff exercises",
                                      description="Generate exercises/ from solutions/.")
     parser.add_argument("--check", action="store_true",

@@ -3,15 +3,15 @@ one client process per robot), and the tournament's bookkeeping.
 
 The match is small (two robots a side, 5 simulated seconds) so the test stays quick; it is
 played twice with the same seed, the second time with the frame observer that writes down the
-role announcements (:mod:`solutions.role_flips`), and lockstep makes the two byte-identical.
+role announcements (:mod:`framework.course.role_flips`), and lockstep makes the two byte-identical.
 """
 
 from __future__ import annotations
 
 import json
 
-from framework.grading.match import MatchConfig, play_match
-from solutions import role_flips, tournament
+from framework.course import role_flips, tournament
+from framework.match.runner import MatchConfig, play_match
 
 
 def test_a_short_match_runs_without_client_errors_and_repeats_exactly(tmp_path):
@@ -52,7 +52,7 @@ def test_the_tournament_summary_counts_by_hand():
     assert summary["win_rate"] == 1 / 3
     assert (summary["goals_for"], summary["goals_against"], summary["goal_difference"]) == \
         (3, 2, 1)
-    table = tournament.markdown(rows)
+    table = tournament.markdown(rows, "solutions")
     assert "| 0 | yellow | 1 : 1 | 0 : 2 | 50% |" in table
     assert "3 matches: 1 won, 1 drawn, 1 lost (win rate 33%)" in table
     # rows with the second defenders and the role changes: summed and averaged
@@ -63,7 +63,7 @@ def test_the_tournament_summary_counts_by_hand():
     summary = tournament.summary(rows)
     assert (summary["fouls_for"], summary["second_defenders_for"]) == (1, 1)
     assert summary["role_changes_per_min"] == 3.0           # (6 + 3 + 0) / 3
-    assert "1 second defenders" in tournament.markdown(rows)
+    assert "1 second defenders" in tournament.markdown(rows, "solutions")
 
 
 def test_role_changes_are_counted_per_robot_from_the_announcements():

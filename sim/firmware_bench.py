@@ -109,7 +109,7 @@ def _count(text: str) -> int:
 
 def register(commands, bench_targets) -> None:
     """Add ``kickoff bench firmware`` (the firmware has no ``kickoff`` subcommand of its own)."""
-    from framework.cli import add_logging_options
+    from framework.options import add_logging_options
 
     del commands
     bench = bench_targets.add_parser(

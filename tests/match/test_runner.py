@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from framework.grading.match import MatchConfig, play_match
+from framework.match.runner import MatchConfig, play_match
 from framework.protocol.logfile import LogReader, MessageType
 from framework.protocol.vision import decode_wrapper
 

@@ -74,7 +74,7 @@ async def _scenario(name: str, seconds: float, gui_on: bool, readers: int,
         gui = GuiServer(ServerFeed(core, stats=server.stats, clock=server.clock))
         await gui.start("127.0.0.1", 0)
     if readers:
-        reader = subprocess.Popen([sys.executable, "-m", "framework.gui.bench", "reader",
+        reader = subprocess.Popen([sys.executable, "-m", "framework.server.gui_bench", "reader",
                                    str(gui.port), str(readers)],
                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     if stalled:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
-from framework.grading.exercises import REPO
+from framework.paths import REPOSITORY
 
 INCLUDED = ("framework", "sim", "exercises", "docs", "README.md", "pyproject.toml", "Makefile",
             "setup.py", "firmware")
@@ -16,7 +16,7 @@ test suite, which holds reference submissions)."""
 EXCLUDED_NAMES = {"__pycache__", ".pytest_cache", ".hypothesis", "build"}
 
 
-def write_release(out: Path, repo: Path = REPO) -> list[Path]:
+def write_release(out: Path, repo: Path = REPOSITORY) -> list[Path]:
     """Copy the student release into ``out`` (which must not exist or be empty)."""
     if out.exists() and any(out.iterdir()):
         raise ValueError(f"{out} is not empty; give a new folder for the release")

@@ -1,6 +1,6 @@
 """``kickoff bench match``: where the CPU of a whole match goes, process by process.
 
-A lockstep match (:func:`framework.grading.match.play_match`) runs ten client processes, and the
+A lockstep match (:func:`framework.match.runner.play_match`) runs ten client processes, and the
 match process runs the simulator, the server and the runner. Its real-time factor is bounded by
 the CPU all of them need per frame: with ``cores`` cores, a frame cannot take less than
 ``total CPU / cores``. This bench plays a match and, over a window in the middle of it (after the
@@ -21,6 +21,9 @@ import re
 import statistics
 import time
 from pathlib import Path
+
+from framework.match.options import add_match_options
+from framework.options import add_logging_options, whole_number
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 _CLIENT = re.compile(r"--color (\w+) --number (\d+)")
@@ -83,7 +86,7 @@ class _Window:
 def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
                 cores: int | None = None, pipelined: bool = True) -> dict:
     """Play one match and measure it; returns the figures (ms of CPU per frame) and lines."""
-    from framework.grading.match import MatchConfig, play_match  # heavy: not at parser time
+    from framework.match.runner import MatchConfig, play_match  # heavy: not at parser time
     from sim.simulator import FRAME_RATE_HZ
 
     frames = round(duration_s * FRAME_RATE_HZ)
@@ -162,8 +165,6 @@ def run_match_bench(args: argparse.Namespace) -> int:
 
 def add_bench_parser(bench_targets) -> None:
     """Add ``kickoff bench match``."""
-    from framework.cli import _whole_number, add_logging_options
-    from framework.grading.cli import add_match_options
 
     bench = bench_targets.add_parser(
         "match", help="CPU per frame of every process of a whole match, and its real-time factor",
@@ -171,7 +172,7 @@ def add_bench_parser(bench_targets) -> None:
                     "three fifths: the match process and each client, in ms per frame, and "
                     "the real-time factor that total allows on this computer's cores.")
     add_match_options(bench, duration_s=30.0)
-    bench.add_argument("--matches", type=_whole_number(1, 1000, "a number of matches"),
+    bench.add_argument("--matches", type=whole_number(1, 1000, "a number of matches"),
                        default=1, metavar="N",
                        help="play N matches, seeds --seed, --seed + 1, ...; with more than one "
                             "the medians are printed too (default 1)")

@@ -1,8 +1,8 @@
-"""Play this team against the baseline over several seeds, with sides swapped, and report.
+"""Play a team against an opponent over several seeds, with sides swapped, and report.
 
-Run from the repository: ``python -m solutions.tournament --seeds 10 --duration 60`` (or
-``python -m exercises.tournament`` for your own team). For every seed two matches are played,
-one with this team as blue and one as yellow (blue defends +x in the first half, so the ends are
+``kickoff tournament --team solutions --seeds 10 --duration 60`` (or ``--team exercises`` for a
+student's own team). For every seed two matches are played, one with the team as blue and one as
+yellow (blue defends +x in the first half, so the ends are
 swapped as well). Each match goes through the whole stack (``kickoff match``: simulator, server,
 one client process per robot, lockstep, deterministic for a seed). Prints a Markdown table and
 writes ``OUT/tournament.json`` plus every match's ``result.json`` under ``OUT/``.
@@ -10,35 +10,29 @@ writes ``OUT/tournament.json`` plus every match's ``result.json`` under ``OUT/``
 
 from __future__ import annotations
 
-import argparse
 import json
-import sys
 import time
 from pathlib import Path
 
-from framework.grading.match import MatchConfig
-
-from solutions.role_flips import play_counting_roles
-
-TEAM = __package__ or "solutions"
-"""This package's name: the team that plays (``solutions`` or ``exercises``)."""
+from framework.course.role_flips import play_counting_roles
+from framework.match.runner import MatchConfig
 
 
-def play(seeds: range, duration_s: float, out: Path, opponent: str = "baseline",
+def play(team: str, seeds: range, duration_s: float, out: Path, opponent: str = "baseline",
          progress=print) -> list[dict]:
     """Play ``2 * len(seeds)`` matches and return one row per match.
 
     Each row: seed, our colour, our goals, theirs, our fouls, theirs, our second defenders in
     our defense area (the fouls that give penalty kicks), our possession (0-1), our and the
     opponent's role changes per robot per minute (all, and in "In play";
-    :mod:`solutions.role_flips`), the
+    :mod:`framework.course.role_flips`), the
     wall time (s), the real-time factor and the late answers (a client that missed the frame
     budget: then the match depends on the machine's load, not only on the seed).
     """
     rows = []
     for seed in seeds:
         for ours in ("blue", "yellow"):
-            blue, yellow = (TEAM, opponent) if ours == "blue" else (opponent, TEAM)
+            blue, yellow = (team, opponent) if ours == "blue" else (opponent, team)
             started = time.perf_counter()
             result, roles = play_counting_roles(
                 MatchConfig(blue, yellow, seed=seed, duration_s=duration_s),
@@ -66,7 +60,7 @@ def play(seeds: range, duration_s: float, out: Path, opponent: str = "baseline",
                 "late_answers": data["late_answers"],
             }
             rows.append(row)
-            progress(f"seed {seed:3d}, {TEAM} {ours:6s}: {row['goals_for']} : "
+            progress(f"seed {seed:3d}, {team} {ours:6s}: {row['goals_for']} : "
                      f"{row['goals_against']}  ({row['wall_s']:.0f} s wall)")
     return rows
 
@@ -89,9 +83,9 @@ def summary(rows: list[dict]) -> dict:
                                                 for r in rows) / count}
 
 
-def markdown(rows: list[dict], opponent: str = "baseline") -> str:
+def markdown(rows: list[dict], team: str, opponent: str = "baseline") -> str:
     """The rows and their summary as a Markdown table."""
-    lines = [f"| seed | {TEAM} plays | score ({TEAM} : {opponent}) | fouls | possession |",
+    lines = [f"| seed | {team} plays | score ({team} : {opponent}) | fouls | possession |",
              "|---:|:---|:---:|:---:|---:|"]
     for r in rows:
         lines.append(f"| {r['seed']} | {r['we_play']} | {r['goals_for']} : "
@@ -103,34 +97,35 @@ def markdown(rows: list[dict], opponent: str = "baseline") -> str:
                  f"lost (win rate {s['win_rate']:.0%}); goals {s['goals_for']} : "
                  f"{s['goals_against']} (difference {s['goal_difference']:+d}, "
                  f"{s['mean_goal_difference']:+.2f} a match).")
-    lines.append(f"Fouls by {TEAM}: {s['fouls_for']}, of them {s['second_defenders_for']} second "
+    lines.append(f"Fouls by {team}: {s['fouls_for']}, of them {s['second_defenders_for']} second "
                  f"defenders in our defense area (penalty kicks). Role changes: "
                  f"{s['role_changes_per_min']:.1f} per robot per minute "
                  f"({s['role_changes_in_play_per_min']:.1f} in \"In play\").")
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog=f"python -m {TEAM}.tournament", description=__doc__)
-    parser.add_argument("--seeds", type=int, default=10, help="number of seeds (from --first)")
-    parser.add_argument("--first", type=int, default=0, help="first seed")
-    parser.add_argument("--duration", type=float, default=60.0, help="simulated s per match")
-    parser.add_argument("--opponent", default="baseline", help="the other team")
-    parser.add_argument("--out", default="tournament-out", help="output folder")
-    args = parser.parse_args(argv)
-    if args.seeds < 1 or not args.duration > 0:
-        parser.error("--seeds must be >= 1 and --duration > 0 seconds")
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    rows = play(range(args.first, args.first + args.seeds), args.duration, out, args.opponent)
-    table = markdown(rows, args.opponent)
+def role_changes_markdown(rows: list[dict], team: str, opponent: str) -> str:
+    """Per match, the role changes per robot per minute of ``team`` and of ``opponent`` (in
+    "In play" in brackets), and the team's mean: what ``kickoff tournament --roles`` prints."""
+    lines = [f"| seed | {team} plays | {team}: changes / robot / min (in play) | "
+             f"{opponent}: (in play) |", "|---:|:---|---:|---:|"]
+    for r in rows:
+        lines.append(f"| {r['seed']} | {r['we_play']} | {r['role_changes_per_min']:.1f} "
+                     f"({r['role_changes_in_play_per_min']:.1f}) | "
+                     f"{r['opponent_role_changes_per_min']:.1f} "
+                     f"({r['opponent_role_changes_in_play_per_min']:.1f}) |")
+    mean = [sum(r[key] for r in rows) / (len(rows) or 1)
+            for key in ("role_changes_per_min", "role_changes_in_play_per_min")]
+    lines.append("")
+    lines.append(f"{team}: {mean[0]:.1f} role changes per robot per minute ({mean[1]:.1f} in "
+                 f"play), mean of {len(rows)} matches")
+    return "\n".join(lines)
+
+
+def write_report(rows: list[dict], team: str, opponent: str, duration_s: float,
+                 out: Path) -> None:
+    """``OUT/tournament.json``: the team, the opponent, the rows and their summary."""
     with open(out / "tournament.json", "w", encoding="utf-8") as handle:
-        json.dump({"team": TEAM, "opponent": args.opponent, "duration_s": args.duration,
+        json.dump({"team": team, "opponent": opponent, "duration_s": duration_s,
                    "rows": rows, "summary": summary(rows)}, handle, indent=2)
         handle.write("\n")
-    print(table)
-    return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -20,17 +20,17 @@ import platform
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Callable
 
 from framework import __version__
-from framework.cli import run_as_batch_work
+from framework.process import run_as_batch_work
 from framework.server.core import ServerConfig, ServerCore
 from framework.server.lockstep import LockstepServer
 from framework.world.state import Team
 from sim.lockstep import LockstepMatch
-from sim.referee import FOULS, EventKind, RefereeConfig
+from sim.referee import FOULS
 from sim.simulator import FRAME_RATE_HZ, FrameOutput, SimConfig, Simulator
 
 ClientCommand = Callable[[str, Team, int, int, int], list[str]]

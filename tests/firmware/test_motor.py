@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 from scipy.interpolate import RegularGridInterpolator
 
-from framework.world.robot import robot_by_name
-from sim.motor import (
+from firmware.motor import (
     TABLE_FORMAT,
     DutyTable,
     MotorModel,
@@ -25,6 +24,7 @@ from sim.motor import (
     read_table,
     table_for_robot,
 )
+from framework.world.robot import robot_by_name
 
 PARAMS = robot_by_name()
 MODEL = MotorModel.from_parameters(PARAMS)

@@ -1,0 +1,1 @@
+"""Course tooling: the exercise generator, the student release, tournaments of a team."""

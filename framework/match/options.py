@@ -1,0 +1,26 @@
+"""The options that say which match to play, shared by ``kickoff match`` and ``kickoff bench
+match``."""
+
+from __future__ import annotations
+
+import argparse
+
+from framework.options import positive
+
+
+def add_match_options(parser: argparse.ArgumentParser, duration_s: float) -> None:
+    """``--blue``, ``--yellow``, ``--seed``, ``--duration`` and ``--no-pipeline``: which match to
+    play (``kickoff match`` and ``kickoff bench match``)."""
+    parser.add_argument("--blue", default="solutions", metavar="TEAM",
+                        help="the blue team: a folder, or solutions, exercises, baseline "
+                             "(default solutions)")
+    parser.add_argument("--yellow", default="baseline", metavar="TEAM",
+                        help="the yellow team (default baseline)")
+    parser.add_argument("--seed", type=int, default=0, help="the match seed (default 0)")
+    parser.add_argument("--duration", type=positive, default=duration_s, metavar="S",
+                        help=f"playing time in simulated seconds, two halves "
+                             f"(default {duration_s:g})")
+    parser.add_argument("--no-pipeline", dest="pipelined", action="store_false",
+                        help="lockstep: do not simulate the next frame while the clients "
+                             "decide (slower on two cores; the robots act one frame, 16.7 ms, "
+                             "sooner, so it is a different match for the same seed)")

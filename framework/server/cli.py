@@ -1,0 +1,168 @@
+"""``kickoff server`` (the real-time server), ``kickoff demo``, ``kickoff bench server`` and
+``kickoff bench gui`` (what the GUI costs the server's loop)."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import logging
+import sys
+import time
+
+from framework.gui.cli import add_gui_options, serve_with_gui
+from framework.options import add_logging_options, port, positive
+from framework.process import add_priority_options, claim_the_machine
+from framework.radio.transport import open_sink
+from framework.server.endpoints import (
+    DEFAULT_CLIENT_PORT,
+    DEFAULT_LEGACY_REFEREE_URL,
+    DEFAULT_REFEREE_URL,
+    DEFAULT_VISION_URL,
+    udp_url_or_none,
+)
+from framework.world.field import FIELD_NAMES
+
+
+def sink(text: str) -> str:
+    """An argparse type: a radio sink URL that :func:`open_sink` accepts."""
+    try:
+        open_sink(text).close()
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+    except OSError:
+        pass  # the device may appear later; the error will be reported when the server starts
+    return text
+
+
+def register(commands, bench_targets) -> None:
+    """Add ``kickoff server``, ``kickoff demo`` and ``kickoff bench server``."""
+    server = commands.add_parser(
+        "server", help="run the server between the field and the clients",
+        description="Run the server in real time: receive SSL-Vision and referee packets, serve "
+                    "the clients (docs/protocol.md), and send one radio packet per team 60 "
+                    "times a second.")
+    server.add_argument("--vision", type=udp_url_or_none("--vision"), default=DEFAULT_VISION_URL,
+                        metavar="URL",
+                        help=f"where SSL-Vision or a simulator sends its packets (default "
+                             f"{DEFAULT_VISION_URL}, the simulators' group; real SSL-Vision is "
+                             f"udp://224.5.23.2:10006; tests use udp://127.0.0.1:PORT)")
+    server.add_argument("--referee", type=udp_url_or_none("--referee"),
+                        default=DEFAULT_REFEREE_URL, metavar="URL",
+                        help=f"the ssl-game-controller's Referee packets (default "
+                             f"{DEFAULT_REFEREE_URL}; 'none' to ignore)")
+    server.add_argument("--refbox", type=udp_url_or_none("--refbox"), default=None,
+                        metavar="URL",
+                        help=f"a legacy 6-byte referee box, e.g. {DEFAULT_LEGACY_REFEREE_URL} "
+                             f"(default none)")
+    server.add_argument("--radio-blue", type=sink, default="none", metavar="SINK",
+                        help="where the blue team's radio packets go: serial:/dev/ttyUSB0 (the "
+                             "modem, 38400 baud), udp://HOST:PORT (a simulator) or none")
+    server.add_argument("--radio-yellow", type=sink, default="none", metavar="SINK",
+                        help="the same for the yellow team")
+    server.add_argument("--port", type=port, default=DEFAULT_CLIENT_PORT,
+                        help=f"UDP port for the clients (default {DEFAULT_CLIENT_PORT})")
+    server.add_argument("--bind", default="0.0.0.0", metavar="HOST",
+                        help="address to listen on for clients (default all interfaces; "
+                             "127.0.0.1 for this computer only)")
+    server.add_argument("--field", choices=FIELD_NAMES, default="ssl2010",
+                        help="field geometry (default ssl2010, the seed's rules)")
+    server.add_argument("--client-timeout", type=positive, default=1.0, metavar="S",
+                        help="disconnect a client silent for S seconds (default 1.0)")
+    server.add_argument("--duration", type=positive, default=None, metavar="S",
+                        help="stop after S seconds (default: run until Ctrl-C)")
+    add_priority_options(server, "the server")
+    add_gui_options(server, "the server (field, clients, manual control, connection log)")
+    add_logging_options(server)
+    server.set_defaults(run=run_server)
+
+    demo = commands.add_parser("demo", help="the server serving scripted clients (loopback)")
+    demo.add_argument("--duration", type=positive, default=6.0, metavar="S",
+                      help="how long to run, in seconds (default 6)")
+    add_logging_options(demo)
+    demo.set_defaults(run=run_demo)
+
+    bench_server = bench_targets.add_parser(
+        "server", help="server core cost per frame, and a real-time run with 10 clients")
+    bench_server.add_argument("--frames", type=int, default=5000,
+                              help="frames for the core measurement (default 5000)")
+    bench_server.add_argument("--realtime", type=float, default=20.0, metavar="S",
+                              help="seconds of the real-time run with 10 client processes "
+                                   "(default 20; the target is stated for 600)")
+    bench_server.add_argument("--fuzz", type=int, default=100_000, metavar="N",
+                              help="malformed datagrams to fire at the core (default 100000)")
+    add_priority_options(bench_server, "the real-time server (not its load)")
+    bench_server.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    add_logging_options(bench_server, default="WARNING")
+    bench_server.set_defaults(run=run_bench)
+
+    bench_gui = bench_targets.add_parser(
+        "gui", help="what the GUI costs the server's 60 Hz loop (0, 5 and a stalled browser)")
+    bench_gui.add_argument("--seconds", type=positive, default=10.0, metavar="S",
+                       help="seconds per scenario (default 10)")
+    bench_gui.add_argument("--browsers", type=int, default=5,
+                       help="WebSocket clients in the 'reading' scenario (default 5)")
+    bench_gui.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    add_logging_options(bench_gui, default="WARNING")
+    bench_gui.set_defaults(run=run_gui_bench)
+
+
+def run_server(args: argparse.Namespace) -> int:
+    """``kickoff server``: serve until Ctrl-C or ``--duration``."""
+    from framework.server.core import ServerConfig, ServerCore
+    from framework.server.realtime import RealtimeServer
+    from framework.world.field import field_by_name
+    from framework.world.state import Team
+
+    log = logging.getLogger("kickoff.server")
+    config = ServerConfig(field=field_by_name(args.field), client_timeout_s=args.client_timeout)
+    core = ServerCore(config, start_time=time.monotonic())
+    referees = [(url, legacy) for url, legacy in ((args.referee, False), (args.refbox, True))
+                if url is not None]
+    try:
+        radio = {Team.BLUE: open_sink(args.radio_blue), Team.YELLOW: open_sink(args.radio_yellow)}
+        server = RealtimeServer(core, (args.bind, args.port), vision=args.vision,
+                                referees=referees, radio=radio)
+    except OSError as error:
+        print(f"kickoff server: {error}", file=sys.stderr)
+        return 2
+    if not claim_the_machine("kickoff server", args.nice, args.rt_priority, args.lock_memory):
+        server.close()
+        return 2
+    log.info("serving clients on udp://%s:%d; vision %s; referee %s; radio blue %s, yellow %s",
+             args.bind, server.client_port, args.vision or "none",
+             ", ".join(str(url) for url, _ in referees) or "none", args.radio_blue,
+             args.radio_yellow)
+    try:
+        stats = asyncio.run(serve_with_gui(server, args))
+    except KeyboardInterrupt:
+        stats = server.stats
+    except OSError as error:  # the GUI's port
+        print(f"kickoff server: {error}", file=sys.stderr)
+        return 2
+    finally:
+        server.close()
+    log.info("stopped after %d cycles (%d missed); counters: %s", stats.cycles,
+             stats.missed_cycles, dict(sorted(core.counters.items())))
+    return 0
+
+
+def run_demo(args: argparse.Namespace) -> int:
+    """``kickoff demo``: the server alone against a scripted vision stream."""
+    from framework.server.demo import run_demo as demo
+
+    asyncio.run(demo(args.duration))
+    return 0
+
+
+def run_bench(args: argparse.Namespace) -> int:
+    """``kickoff bench server``."""
+    from framework.server.bench import run_server_bench
+
+    return run_server_bench(args)
+
+
+def run_gui_bench(args: argparse.Namespace) -> int:
+    """``kickoff bench gui``."""
+    from framework.server.gui_bench import run_gui_bench as bench
+
+    return bench(args)
