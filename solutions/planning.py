@@ -1,4 +1,4 @@
-"""Move to a point while avoiding obstacles: the path planner of the seed paper (section 6.3,
+"""Move to a point while avoiding obstacles: the path planner of the seed paper (section 6.1,
 "Path planning and collision avoidance", Fig. 16), and turning to a point.
 
 The method, step by step (the letters are Fig. 16's panels):

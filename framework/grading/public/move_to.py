@@ -1,4 +1,4 @@
-"""Public checks of the move-to exercise (Fig. 16, section 6.3): two hand-worked plans and three
+"""Public checks of the move-to exercise (Fig. 16, section 6.1): two hand-worked plans and three
 scenarios in the simulator, where your ``plan_path`` drives a robot (see
 :mod:`framework.grading.scenarios`).
 """
