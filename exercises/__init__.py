@@ -1,4 +1,4 @@
-# GENERATED from solutions/__init__.py by `kickoff exercises`: do not edit; edit solutions/__init__.py and regenerate.
+# GENERATED from solutions/__init__.py by `kickoff exercises`: do not edit.
 """The reference team: every algorithm of the paper, readable, and a team that plays a match.
 
 A team package: ``team.toml`` names the role classes (``roles.py``) and tasks. The algorithms

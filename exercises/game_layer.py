@@ -1,4 +1,4 @@
-# GENERATED from solutions/game_layer.py by `kickoff exercises`: do not edit; edit solutions/game_layer.py and regenerate.
+# GENERATED from solutions/game_layer.py by `kickoff exercises`: do not edit.
 """The game layer's state machine (seed paper, section 6.1, Fig. 14), driven by the referee.
 
 Five states, written as strings:

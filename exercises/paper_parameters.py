@@ -1,4 +1,4 @@
-# GENERATED from solutions/paper_parameters.py by `kickoff exercises`: do not edit; edit solutions/paper_parameters.py and regenerate.
+# GENERATED from solutions/paper_parameters.py by `kickoff exercises`: do not edit.
 """Load the parameters of the paper's client algorithms (section 6) from ``paper_parameters.toml``.
 
 Every number of the algorithms lives in that one TOML file, next to the paper's symbol it stands

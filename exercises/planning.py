@@ -1,5 +1,5 @@
-# GENERATED from solutions/planning.py by `kickoff exercises`: do not edit; edit solutions/planning.py and regenerate.
-"""Move to a point while avoiding obstacles: the path planner of the seed paper (section 6.3,
+# GENERATED from solutions/planning.py by `kickoff exercises`: do not edit.
+"""Move to a point while avoiding obstacles: the path planner of the seed paper (section 6.1,
 "Path planning and collision avoidance", Fig. 16), and turning to a point.
 
 The method, step by step (the letters are Fig. 16's panels):

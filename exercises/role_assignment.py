@@ -1,4 +1,4 @@
-# GENERATED from solutions/role_assignment.py by `kickoff exercises`: do not edit; edit solutions/role_assignment.py and regenerate.
+# GENERATED from solutions/role_assignment.py by `kickoff exercises`: do not edit.
 """Role assignment (seed paper, section 6.1, Tables 2 and 3, Fig. 15): which role a robot plays.
 
 In "In play" the role comes from the role table, looked up by four conditions of the robot:

@@ -1,4 +1,4 @@
-# GENERATED from solutions/roles.py by `kickoff exercises`: do not edit; edit solutions/roles.py and regenerate.
+# GENERATED from solutions/roles.py by `kickoff exercises`: do not edit.
 """The reference team's roles (paper Table 3) and the goalkeeper, built on the paper's algorithms.
 
 Every field role obeys the game layer first (:func:`solutions.set_plays.referee_command`: keep
@@ -366,7 +366,6 @@ class GoalkeeperRole(Role):
     """
 
     def tick(self, world: World) -> Command:
-        me = self.me(world)
         field = world.field
         game = world.game
         if world.ball is None:

@@ -1,4 +1,4 @@
-# GENERATED from solutions/safety.py by `kickoff exercises`: do not edit; edit solutions/safety.py and regenerate.
+# GENERATED from solutions/safety.py by `kickoff exercises`: do not edit.
 """The value of safety of a ball course (seed paper, section 6.3, Fig. 18, Eq. 16).
 
 A course is a line segment from P (where the ball is kicked) to Q (where it should arrive). For

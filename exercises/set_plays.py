@@ -1,4 +1,4 @@
-# GENERATED from solutions/set_plays.py by `kickoff exercises`: do not edit; edit solutions/set_plays.py and regenerate.
+# GENERATED from solutions/set_plays.py by `kickoff exercises`: do not edit.
 """The game layer's behaviour (paper section 6.1, Fig. 14): what a robot does outside "In play".
 
 :func:`referee_command` is called first by every field role; it returns the command the game

@@ -1,4 +1,4 @@
-# GENERATED from solutions/skills.py by `kickoff exercises`: do not edit; edit solutions/skills.py and regenerate.
+# GENERATED from solutions/skills.py by `kickoff exercises`: do not edit.
 """The reference team's tasks (paper section 6.1, "task layer"): pure functions
 ``task(world, number, params) -> Command`` that the roles of :mod:`solutions.roles` combine.
 

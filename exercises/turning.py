@@ -1,4 +1,4 @@
-# GENERATED from solutions/turning.py by `kickoff exercises`: do not edit; edit solutions/turning.py and regenerate.
+# GENERATED from solutions/turning.py by `kickoff exercises`: do not edit.
 """Turn to the ball (seed paper, section 6.1, task layer: "Turn to the ball").
 
 The paper names "Turn to the ball" as a task of the task layer: given the world, the action is

@@ -257,7 +257,8 @@ class FirmwareFleet:
         return taken
 
     def receive_result(self) -> str:
-        """Why the last :meth:`receive_packet` took or did not take a command (:data:`RX_RESULTS`)."""
+        """Why the last :meth:`receive_packet` took or did not take a command
+        (:data:`RX_RESULTS`)."""
         return RX_RESULTS[self._last_rx]
 
     def reset(self, robots: np.ndarray | None = None) -> None:
@@ -299,8 +300,8 @@ class FirmwareFleet:
         """The control step fused with the simulator's motor model, in one C call.
 
         Equal to ``MotorModel.wheel_force(self.step(motor_omega, gyro, now_s), motor_omega)``
-        (``firmware/motor.py``: current with back-EMF, torque less friction, gear efficiency, traction
-        limit), computed in ``firmware/sim/kfw_sim.c`` (the plant, not the firmware).
+        (``firmware/motor.py``: current with back-EMF, torque less friction, gear efficiency,
+        traction limit), computed in ``firmware/sim/kfw_sim.c`` (the plant, not the firmware).
 
         Args:
             motor_omega: motor shaft speeds, rad/s, shape (n, 4).

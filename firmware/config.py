@@ -68,7 +68,8 @@ def config_values(params: RobotParameters) -> dict[str, float | int | tuple[floa
 
 
 def duty_table(params: RobotParameters) -> DutyTable:
-    """The g^-1 table (Eq. 14) the firmware of ``params`` embeds (:func:`firmware.motor.table_for_robot`)."""
+    """The g^-1 table (Eq. 14) the firmware of ``params`` embeds
+    (:func:`firmware.motor.table_for_robot`)."""
     return table_for_robot(params)
 
 

@@ -2,9 +2,9 @@
 
 The robot's firmware cannot read TOML, so its configuration is compiled in: this script writes
 every number of ``kfw_config`` (:mod:`firmware.config`) and the g^-1(i, omega) duty table of the
-seed's Eq. 14, tabulated by :func:`firmware.motor.table_for_robot` from the DC-motor model of the maxon
-RE-max 24 (``docs/firmware.md``, "The duty table"). The output is committed; a test regenerates it
-and fails if it differs, so edit ``robot.toml`` and rerun::
+seed's Eq. 14, tabulated by :func:`firmware.motor.table_for_robot` from the DC-motor model of the
+maxon RE-max 24 (``docs/firmware.md``, "The duty table"). The output is committed; a test
+regenerates it and fails if it differs, so edit ``robot.toml`` and rerun::
 
     python -m firmware.generate            # rewrite firmware/src/kfw_default_config.c
     python -m firmware.generate --check    # exit 1 if the committed file is out of date

@@ -3,8 +3,9 @@
     python -m firmware.plots docs/img/
 
 writes ``firmware_duty_current.png`` (Fig. 7: duty ratio against motor current at several motor
-speeds, for both H-bridge freewheel models of ``firmware/motor.py``) and ``firmware_duty_surface.png``
-(Fig. 8: the surface p = g^-1(i, omega) of the table the firmware embeds, ``robot.toml``'s grid).
+speeds, for both H-bridge freewheel models of ``firmware/motor.py``) and
+``firmware_duty_surface.png`` (Fig. 8: the surface p = g^-1(i, omega) of the table the firmware
+embeds, ``robot.toml``'s grid).
 """
 
 from __future__ import annotations

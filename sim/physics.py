@@ -266,7 +266,7 @@ class PhysicsWorld:
         depth, wall = f.goal_depth_m, f.goal_wall_thickness_m
         line = f.half_length_m
         for sign in (1.0, -1.0):
-            def box(xa: float, ya: float, xb: float, yb: float) -> None:
+            def box(xa: float, ya: float, xb: float, yb: float, sign: float = sign) -> None:
                 xs = sorted((sign * xa, sign * xb))
                 self._add_box(xs[0], ya, xs[1], yb)
             box(line, half_goal, line + depth + wall, half_goal + wall)      # side wall, +y
@@ -570,7 +570,8 @@ class PhysicsWorld:
         self._dribbler_level[self._check_robot(robot)] = self._check_dribbler_level(level)
 
     def set_actuators(self, robot: int, kick_speed_mps: float, dribbler_level: int) -> None:
-        """:meth:`arm_kick` (or disarm if the speed is 0 or less) and :meth:`set_dribbler` at once."""
+        """:meth:`arm_kick` (or disarm if the speed is 0 or less) and :meth:`set_dribbler` at
+        once."""
         robot = self._check_robot(robot)
         level = self._check_dribbler_level(dribbler_level)
         if kick_speed_mps > 0.0:

@@ -483,7 +483,6 @@ class GoalkeeperRole(Role):
     """
 
     def tick(self, world: World) -> Command:
-        me = self.me(world)
         field = world.field
         game = world.game
         if world.ball is None:

@@ -173,7 +173,10 @@ def check_task(task, params: object = None, number: int = 1, worlds: list[World]
     durations = []
     for index, world in enumerate(worlds):
         where = f"on sample world {index} ({world.game.state.value}, ball "
-        where += "unseen)" if world.ball is None else f"at {tuple(round(v, 2) for v in world.ball.position)})"
+        if world.ball is None:
+            where += "unseen)"
+        else:
+            where += f"at {tuple(round(v, 2) for v in world.ball.position)})"
         before_world, before_params = _snapshot(world), _snapshot(params)
         started = time.perf_counter()
         try:

@@ -107,9 +107,8 @@ class Region:
 
 
 def header_line(relative: str) -> str:
-    """The first line of every generated file."""
-    return (f"# GENERATED from solutions/{relative} by `kickoff exercises`: do not edit; "
-            f"edit solutions/{relative} and regenerate.")
+    """The first line of every generated file (short enough for the line-length lint)."""
+    return f"# GENERATED from solutions/{relative} by `kickoff exercises`: do not edit."
 
 
 def find_regions(lines: list[str], path: Path | str) -> list[Region]:
@@ -309,7 +308,8 @@ def strip_solutions(source: str, path: Path | str, relative: str | None = None,
     try:
         tree = ast.parse(source)
     except SyntaxError as error:
-        raise ExerciseError(path, error.lineno or 1, f"the solution does not parse: {error.msg}")
+        raise ExerciseError(path, error.lineno or 1,
+                            f"the solution does not parse: {error.msg}") from error
     defaults = _Defaults(tree)
     warnings = [] if warnings is None else warnings
     out = [header_line(relative or Path(path).name)]
@@ -331,7 +331,8 @@ def strip_solutions(source: str, path: Path | str, relative: str | None = None,
         line = origin[min(max((error.lineno or 1) - 1, 0), len(origin) - 1)]
         raise ExerciseError(path, line,
                             f"the generated exercise does not parse ({error.msg}) at its line "
-                            f"{error.lineno}; check the DEFAULT lines and the markers' indentation")
+                            f"{error.lineno}; check the DEFAULT lines and the markers' "
+                            f"indentation") from error
     return text
 
 

@@ -1,4 +1,5 @@
-"""``kickoff release OUT``: the student release, without solutions, hidden tests or instructor files."""
+"""``kickoff release OUT``: the student release, without solutions, hidden tests or instructor
+files."""
 
 from __future__ import annotations
 

@@ -175,7 +175,7 @@ def serve(reader, writer) -> None:
             continue
         arguments = request.get("args", [])
         cpu = time.process_time()
-        label, value = _run(lambda: function(*decode(arguments, module)), ())
+        label, value = _run(lambda f=function, a=arguments, m=module: f(*decode(a, m)), ())
         cpu = time.process_time() - cpu
         if label != "ok":
             send({"fault": label, "reason": value, "exception": _Watch.exception, "cpu_s": cpu})

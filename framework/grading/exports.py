@@ -32,7 +32,8 @@ def load_grades(out: Path) -> list[dict]:
 
 
 def write_csv(out: Path, docs: list[dict]) -> Path:
-    """``grades.csv``: student, exercise, seed, score, max_score, faults, then one column per check."""
+    """``grades.csv``: student, exercise, seed, score, max_score, faults, then one column per
+    check."""
     check_ids: list[str] = []
     for doc in docs:
         for check in doc["checks"]:
@@ -207,16 +208,18 @@ def feedback_html(doc: dict, exercise: Exercise) -> str:
             f'<td><pre>{esc(check["reason"])}</pre>{picture}</td></tr>')
     notes = "".join(f"<li>{esc(note)}</li>" for note in doc.get("notes", []))
     output = doc.get("output", "")
+    faults = " Faults: " + esc(", ".join(doc["faults"])) + "." if doc["faults"] else ""
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
 <title>{esc(doc['student'])}: {esc(exercise.name)}</title>
 <style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}
 table{{border-collapse:collapse}}td,th{{border:1px solid #ccc;padding:.4em;vertical-align:top}}
-tr.pass td:nth-child(2){{color:#070}}tr.fail td:nth-child(2){{color:#a00}}pre{{white-space:pre-wrap;margin:0}}</style>
+tr.pass td:nth-child(2){{color:#070}}tr.fail td:nth-child(2){{color:#a00}}
+pre{{white-space:pre-wrap;margin:0}}</style>
 </head><body>
 <h1>{esc(exercise.name)}: {esc(exercise.summary)}</h1>
 <p>Student <b>{esc(doc['student'])}</b>: <b>{doc['score']:g} of {doc['max_score']:g} points</b>
-(seed {doc['seed']}).{' Faults: ' + esc(', '.join(doc['faults'])) + '.' if doc['faults'] else ''}</p>
+(seed {doc['seed']}).{faults}</p>
 {'<ul>' + notes + '</ul>' if notes else ''}
 <table><tr><th>check</th><th>result</th><th>points</th><th>why</th></tr>
 {''.join(rows)}

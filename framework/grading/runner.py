@@ -262,7 +262,8 @@ class StudentSession:
         except ValueError:
             self._stop()
             raise StudentFault("illegal output", "the answer was not readable JSON (did your "
-                                                 "code write to file descriptor 1 directly?)")
+                                                 "code write to file descriptor 1 directly?)"
+                               ) from None
         if not isinstance(message, dict):
             self._stop()
             raise StudentFault("illegal output", "the answer had the wrong shape")

@@ -10,8 +10,8 @@ What a sandboxed process gets (kind ``"bwrap"``, the grader's default):
   127.0.0.1 is not reachable), plus new PID, IPC and UTS namespaces (it sees no other process);
 * **a file-system view** made by bubblewrap (Debian package ``bubblewrap``): read-only ``/usr``,
   the Python installation and the virtual environment, the framework's ``framework/``,
-  ``sim/`` and ``firmware/`` packages under ``/kickoff``, a private ``/tmp``, and one writable folder
-  ``/submission`` holding a *copy* of this submission's files. The repository itself, so
+  ``sim/`` and ``firmware/`` packages under ``/kickoff``, a private ``/tmp``, and one writable
+  folder ``/submission`` holding a *copy* of this submission's files. The repository itself, so
   ``solutions/``, ``instructor/`` (the hidden tests), other submissions and the grade files, is
   not in the view at all;
 * **an unprivileged user**: when the grader runs as root, bubblewrap sets up the view as root and
@@ -227,8 +227,8 @@ def start(argv: list[str], work: Path, kind: str = "bwrap", slot: int = 0,
     environment = dict(env or {})
     environment.setdefault("PATH", "/usr/bin:/bin")
     if kind == "plain":
-        environment["PYTHONPATH"] = os.pathsep.join(
-            [str(REPOSITORY)] + [p for p in environment.get("PYTHONPATH", "").split(os.pathsep) if p])
+        inherited = environment.get("PYTHONPATH", "").split(os.pathsep)
+        environment["PYTHONPATH"] = os.pathsep.join([str(REPOSITORY)] + [p for p in inherited if p])
     with open(stderr_path, "wb") as stderr:
         try:
             process = subprocess.Popen(

@@ -4,8 +4,8 @@ The trusted grader runs the simulator (:class:`sim.simulator.Simulator`, free pl
 referee) and holds the scenario: where our robot starts, where it must go, where the obstacle
 robots stand. Every frame (60 Hz) it asks the student's ``plan_path(start, target, obstacles)``
 once, over the sandbox's pipe, with a per-tick compute budget (:data:`TICK_BUDGET_S` of CPU
-time; a call still running after :data:`TICK_HARD_LIMIT_S` of wall time is killed), and a small trusted follower
-drives the robot towards the first waypoint of the answer (the same rule as
+time; a call still running after :data:`TICK_HARD_LIMIT_S` of wall time is killed), and a small
+trusted follower drives the robot towards the first waypoint of the answer (the same rule as
 ``follow_path`` in the exercise: full speed, slowing as ``sqrt(2 d L)`` near the end).
 
 A tick whose call runs over the budget, crashes, or returns something that is not a path is a
@@ -271,8 +271,9 @@ def judge(run: ScenarioRun) -> Verdict:
         when, index = run.touched
         x, y = scenario.obstacles[index]
         reason = (f"touched the obstacle robot at ({x:.2f}, {y:.2f}) after {when:.2f} s; "
-                  f"a path must keep the robot's centre {2 * robot_radius_m() + SAFETY_MARGIN_M:.3f}"
-                  f" m from an obstacle's centre (the grown radius)")
+                  f"a path must keep the robot's centre "
+                  f"{2 * robot_radius_m() + SAFETY_MARGIN_M:.3f} m from an obstacle's centre "
+                  f"(the grown radius)")
     else:
         reason = (f"did not reach the target within {limit:g} s: the robot came no closer than "
                   f"{run.closest_m:.2f} m (it must come within {scenario.tolerance_m * 100:g} cm)")

@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass, fields
-from typing import ClassVar, Union
+from typing import ClassVar
 
 from framework.protocol.errors import MessageError, SexpError
 from framework.protocol.sexp import (
@@ -341,7 +341,7 @@ class RefereeState(Message):
                    positive_half=Team(half))
 
 
-InnerMessage = Union[Pass, Role, RefereeBox, RefereeState]
+InnerMessage = Pass | Role | RefereeBox | RefereeState
 INNER_MESSAGES: dict[str, type] = {cls.HEAD: cls for cls in (Pass, Role, RefereeBox, RefereeState)}
 SAYABLE = (Pass, Role)
 """What a client may put in ``(say ...)``: the seed allows pass and role messages."""
@@ -648,9 +648,9 @@ class Draw(Message):
 
 
 FORM_SHAPES = "(line X1 Y1 X2 Y2), (circle X Y R), (point X Y), (text X Y \"words\")"
-_DRAW_TEXT = re.compile(r'[ !#-\[\]-~]{1,%d}' % MAX_DRAW_TEXT)
+_DRAW_TEXT = re.compile(rf'[ !#-\[\]-~]{{1,{MAX_DRAW_TEXT}}}')
 
-ClientMessage = Union[Init, Bye, Com, Say, Draw]
+ClientMessage = Init | Bye | Com | Say | Draw
 CLIENT_MESSAGES: dict[str, type] = {cls.HEAD: cls for cls in (Init, Bye, Com, Say, Draw)}
 
 
@@ -849,7 +849,8 @@ class See(Message):
                 number = _integer(label[2], "RoboNum", 1, MAX_ROBOT_NUMBER)
                 if len(values) not in (3, 6):
                     raise _fail(entry, f"a robot is ((p C N) x y dir) or, in version 2, "
-                                       f"((p C N) x y dir vx vy omega); found {len(values)} numbers")
+                                       f"((p C N) x y dir vx vy omega); "
+                                       f"found {len(values)} numbers")
                 robots.append(SeenRobot(_TEAM_BY_LETTER[letter], number, *values))
             else:
                 raise _fail(label, "an object's label must be (b) or (p Color RoboNum)")
@@ -1006,7 +1007,7 @@ class Error(Message):
         return cls(code, _text(node[2], "the explanation"))
 
 
-ServerMessage = Union[InitReply, See, Hear, Geometry, Error]
+ServerMessage = InitReply | See | Hear | Geometry | Error
 SERVER_MESSAGES: dict[str, type] = {cls.HEAD: cls
                                     for cls in (InitReply, See, Hear, Geometry, Error)}
 VERSION_2_ONLY = (Geometry, Error, RefereeState)

@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 import re
 from dataclasses import dataclass
-from typing import Union
 
 from framework.protocol.errors import SexpError
 
@@ -68,7 +67,7 @@ class SList:
         return None
 
 
-Node = Union[Atom, SList]
+Node = Atom | SList
 
 
 class Symbol(str):

@@ -150,7 +150,8 @@ def read_cpu_times(path: str = "/proc/stat") -> tuple[float, float] | None:
 
 
 def read_run_queue_wait(path: str = "/proc/self/schedstat") -> float | None:
-    """Seconds this process has spent runnable but waiting for a CPU (``schedstat``'s 2nd number)."""
+    """Seconds this process has spent runnable but waiting for a CPU (``schedstat``'s 2nd
+    number)."""
     try:
         with open(path, encoding="ascii") as handle:
             return int(handle.read().split()[1]) / 1e9

@@ -251,8 +251,9 @@ class ServerCore:
         if session is None:
             self.counters["client.rejected.no-session"] += 1
             self._complain("client.rejected.no-session", address,
-                           f"client {format_address(address)} sent ({message.HEAD} ...) without a session; a client "
-                           f"must send (init ...) first and use the same socket afterwards")
+                           f"client {format_address(address)} sent ({message.HEAD} ...) "
+                           f"without a session; a client must send (init ...) first and use "
+                           f"the same socket afterwards")
             return []
         if isinstance(message, msg.Com):
             session.command = RobotCommand(

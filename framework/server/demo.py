@@ -160,8 +160,10 @@ async def run_demo(duration_s: float = 6.0, out=print) -> dict:
         packets = decoded[client.team]
         radio_cmd = packets[-1].command_for(client.number) if packets else None
         sent = str(client.last_command) if client.last_command else "-"
-        heard = f"{radio_cmd.speed_mps * 1000:.0f} mm/s {math.degrees(radio_cmd.direction_rad):.0f}°" \
-            if radio_cmd is not None else "-"
+        heard = "-"
+        if radio_cmd is not None:
+            heard = (f"{radio_cmd.speed_mps * 1000:.0f} mm/s "
+                     f"{math.degrees(radio_cmd.direction_rad):.0f}°")
         out(f"  {client.name:20} {client.sees:5d} {len(client.hears):5d}  {sent:20} {heard}")
     latency = sorted(stats.latency_s)
     median_ms = latency[len(latency) // 2] * 1000 if latency else float("nan")

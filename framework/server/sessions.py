@@ -56,7 +56,8 @@ class ConnectionEvent:
     """One line of the connection log.
 
     ``kind`` is ``connected``, ``reconnected``, ``disconnected`` (the client said bye),
-    ``lost`` (silent longer than the timeout), ``replaced`` (the same client asked for another robot) or ``refused``.
+    ``lost`` (silent longer than the timeout), ``replaced`` (the same client asked for another
+    robot) or ``refused``.
     """
 
     time_s: float

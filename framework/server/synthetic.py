@@ -60,7 +60,7 @@ class SyntheticScene:
         noise = self.rng.normal(0.0, self.noise_m, size=(len(robots) + 1, 2))
         packets = []
         for camera_id in (0, 1):
-            def visible(x: float) -> bool:
+            def visible(x: float, camera_id: int = camera_id) -> bool:
                 return camera_covers(camera_id, x, self.overlap_m)
 
             balls = tuple(BallDetection(ball[0] + noise[0, 0], ball[1] + noise[0, 1], 0.9)

@@ -47,8 +47,9 @@ def random_sequences(ctx) -> Verdict:
         got = [state_name(s, "run(...)[i]") for s in got]
         if got != expected:
             first = next(i for i, (a, b) in enumerate(zip(got, expected)) if a != b)
+            before = expected[first - 1] if first else start.value
             return Verdict(False, f"a random sequence from {start.value!r}: character {first} "
-                                  f"({chars[first]!r}, after {expected[first - 1] if first else start.value!r}) "
+                                  f"({chars[first]!r}, after {before!r}) "
                                   f"gave {got[first]!r}, expected {expected[first]!r}")
     return Verdict(True, "8 random sequences of 40 characters followed")
 

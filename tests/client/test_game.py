@@ -9,8 +9,9 @@ from framework.protocol.referee import LEGACY_COMMANDS
 from framework.world.state import Team
 from tests.paths import DOCS
 
-O, PRE, SET, IN, H = (GameState.OUT_OF_PLAY, GameState.PRE_SET_PLAY, GameState.SET_PLAY,
-                      GameState.IN_PLAY, GameState.HALT)
+# One letter a state, like the columns of docs/client.md's table (E741: "O" is one of them).
+O, PRE, SET, IN, H = (GameState.OUT_OF_PLAY, GameState.PRE_SET_PLAY,  # noqa: E741
+                      GameState.SET_PLAY, GameState.IN_PLAY, GameState.HALT)
 STATES = (O, PRE, SET, IN, H)
 
 # Written by hand from the rules (docs/client.md): the next state from (out of play, pre set

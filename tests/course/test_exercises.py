@@ -1,4 +1,5 @@
-"""The exercise generator: regions stripped, runnable defaults, marker errors, exercises/ current."""
+"""The exercise generator: regions stripped, runnable defaults, marker errors, exercises/
+current."""
 
 from __future__ import annotations
 
@@ -151,7 +152,8 @@ def test_solution_imports_are_rewritten_to_the_exercise_package():
     ("def f() -> int:\n    x = 'BEGIN SOLUTION'\n    return 1\n", 2, "marker comment"),
     ("class Thing:\n    pass\n\ndef f() -> Thing:\n    # BEGIN SOLUTION\n    return Thing()\n"
      "    # END SOLUTION\n", 5, "DEFAULT"),
-    ("def f():\n    # BEGIN SOLUTION\n    return 1\n    # END SOLUTION\n", 2, "no return annotation"),
+    ("def f():\n    # BEGIN SOLUTION\n    return 1\n    # END SOLUTION\n", 2,
+     "no return annotation"),
     ("def f() -> int:\n    # BEGIN SOLUTION\n    # DEFAULT: return (\n    return 1\n"
      "    # END SOLUTION\n", 2, "does not parse"),
 ])

@@ -29,7 +29,8 @@ needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewra
 EXPECTED = {
     "correct": (18, []),
     "stderr_printing": (18, []),
-    "empty": (4, ["illegal output"]),       # the stub: 4 checks pass by chance, reflect_ball -> None
+    "empty": (4, ["illegal output"]),       # the stub: 4 checks pass by chance,
+                                            # reflect_ball -> None
     "wrong": (0, []),
     "partly_right": (10, []),               # 2 + 1 + 2 + 2 (hand checks) + 1 + 1 + 1 (edge cases)
     "raising": (0, ["crash"]),
@@ -233,7 +234,8 @@ print(out)
     listener = socket.socket()
     listener.bind(("127.0.0.1", 0))
     listener.listen(1)
-    code = script % (str(REPOSITORY / "framework"), str(REPOSITORY / "solutions"), listener.getsockname()[1])
+    code = script % (str(REPOSITORY / "framework"), str(REPOSITORY / "solutions"),
+                     listener.getsockname()[1])
     import signal
     process = sandbox.start([sys.executable, "-c", code], work, "bwrap", slot=5,
                             limits=Limits(processes=16, file_bytes=2**20),
@@ -261,7 +263,11 @@ def test_release_holds_no_solution_region_and_no_hidden_check(tmp_path):
     assert (out / "framework" / "grading" / "public" / "kicking.py").is_file()
     text = "\n".join(p.read_text(errors="replace") for p in files if p.suffix in (".py", ".md",
                                                                                   ".toml", ".txt"))
-    outside, regions = set(), []
+    # Lines outside the solution regions are public, and so are the idioms the student tutorial
+    # teaches (docs/first-role.md: "me = self.me(world)").
+    outside = {line.strip() for line in (REPOSITORY / "docs" / "first-role.md").read_text()
+               .splitlines()}
+    regions = []
     for solution in sorted((REPOSITORY / "solutions").glob("*.py")):
         lines = solution.read_text().splitlines()
         inside, region = False, []

@@ -5,9 +5,9 @@ ONE grade_all run. What must hold:
 
 * a team that plays gets a match result and points by the rule (win 3, draw with a shot on
   target 1, otherwise 0); its code cannot reach the host's loopback or the internet from inside
-  the sandbox (a listener on the host's 127.0.0.1 sees no connection) and the match goes on; a team whose code does not
-  even load (its package raises) is labelled ``crash`` with 0 points and is not an
-  infrastructure error;
+  the sandbox (a listener on the host's 127.0.0.1 sees no connection) and the match goes on; a
+  team whose code does not even load (its package raises) is labelled ``crash`` with 0 points and
+  is not an infrastructure error;
 * the reference (``solutions/*.py`` as a submission) scores clearly more than the untouched stub
   (an empty submission) and a known-wrong team (the reference whose every kick goes at its own
   goal). Why 4 s matches can tell them apart: blue kicks off first, and the reference's kicker

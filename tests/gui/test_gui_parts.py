@@ -278,7 +278,7 @@ def test_upload_and_websocket_answer_bad_input_with_a_reason(tmp_path, loop_thre
     assert bad_robot["type"] == "error" and "1 to 5" in bad_robot["text"]
 
 
-# --- debug drawings (version 2) --------------------------------------------------------------------
+# --- debug drawings (version 2) -------------------------------------------------------------------
 
 def test_a_version_2_clients_drawings_reach_the_gui_in_metres():
     from framework.gui.snapshot import server_frame_json

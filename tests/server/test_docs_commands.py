@@ -28,5 +28,6 @@ def test_the_server_page_shows_commands():
 def test_every_command_line_on_the_server_page_parses():
     parser = build_parser()
     for line in _command_lines():
-        args = parser.parse_args(shlex.split(line, comments=True)[1:])  # exits (fails the test) if it does not
+        # parse_args exits (fails the test) if it does not parse
+        args = parser.parse_args(shlex.split(line, comments=True)[1:])
         assert callable(getattr(args, "run", None)) or args.command, line

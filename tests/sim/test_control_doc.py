@@ -1,8 +1,8 @@
 """docs/control.md against the code: its tables and printed outputs are what the code produces.
 
-The page quotes command outputs (the step-response table of ``python -m sim.control_figures``, the motor
-summary of ``python -m firmware.motor``) and a gain-sweep code block with its table. These tests rerun
-them and compare, so the page cannot drift from the code unnoticed.
+The page quotes command outputs (the step-response table of ``python -m sim.control_figures``, the
+motor summary of ``python -m firmware.motor``) and a gain-sweep code block with its table. These
+tests rerun them and compare, so the page cannot drift from the code unnoticed.
 """
 
 from __future__ import annotations

@@ -161,7 +161,7 @@ def test_open_loop_full_duty_top_speed_matches_the_motor_equations():
     motor = MotorModel.from_parameters(PARAMS)
     duty = np.zeros((2, 4))
     duty[0] = np.sign(FORWARD)
-    for k in range(3000):  # 6 s; the time constant near top speed is about 0.35 s
+    for _ in range(3000):  # 6 s; the time constant near top speed is about 0.35 s
         motor_omega = world.wheel_speeds() * GEAR
         world.step(motor.wheel_force(duty, motor_omega))
         x, y, heading = world.state().robot_pose[0]

@@ -4,8 +4,8 @@ At 10 m/s the ball moves 20 mm per 2 ms step, less than its 21.5 mm radius, so w
 reaches a wall its centre is still outside it and the contact pushes it back the right way. The
 tests check the consequence: over thousands of seeded random shots, the ball's centre is never
 more than one step's travel (20 mm) deep inside any wall (passing the 20 mm goal walls would need
-31.5 mm) and never inside a robot. The wall boxes are rebuilt here from the field dimensions, independently of
-the implementation.
+31.5 mm) and never inside a robot. The wall boxes are rebuilt here from the field dimensions,
+independently of the implementation.
 """
 
 from __future__ import annotations

@@ -51,7 +51,8 @@ def ball_detections(packets: list[bytes]) -> list[tuple[int, float, float]]:
 
 @pytest.mark.parametrize("controller", ["numpy", "firmware"])
 def test_same_seed_gives_byte_identical_matches_and_another_seed_does_not(controller):
-    config = SimConfig(controller=controller, vision=VisionConfig(position_sigma_m=0.003, ball_miss_probability=0.1,
+    config = SimConfig(controller=controller,
+                       vision=VisionConfig(position_sigma_m=0.003, ball_miss_probability=0.1,
                                            false_ball_rate=0.2),
                        radio=RadioConfig(bit_error_rate=2e-3, loss_rate=0.05))
     runs = []

@@ -50,7 +50,8 @@ def main(argv: list[str] | None = None) -> None:
         if all(math.dist(start, c) > 0.2 for c in robots):
             planning.append((start, target, inflate_obstacles(robots), field))
     kicks = [(spot(), tuple(rng.uniform(-4, 4, 2)), spot()) for _ in range(args.calls)]
-    shots = [(spot(), goal_mouth_targets(field), [spot() for _ in range(5)] + list(goal_posts(field)))
+    shots = [(spot(), goal_mouth_targets(field),
+              [spot() for _ in range(5)] + list(goal_posts(field)))
              for _ in range(args.calls)]
     defence = [(spot(), goalkeeper_position(spot(), field)[0], [spot() for _ in range(5)],
                 [spot() for _ in range(2)], 0, field) for _ in range(args.calls)]

@@ -41,7 +41,8 @@ def run_ball(positions_at, frames: int, seed: int = 0, config: TrackerConfig | N
 def test_kicked_ball_is_followed_within_four_frames(speed, phase):
     """A ball at rest kicked to ``speed`` between frames 60 and 61 (``phase`` of the way)."""
     t_kick = (60 + phase) * PERIOD_S
-    truth = lambda t: (0.5 + (speed * (t - t_kick) if t > t_kick else 0.0), -0.3)
+    def truth(t):
+        return 0.5 + (speed * (t - t_kick) if t > t_kick else 0.0), -0.3
     tracker, estimates = run_ball(truth, 100, seed=int(speed * 10 + phase * 10))
     assert estimates[60].vx_mps == pytest.approx(0.0, abs=0.25)
     # Frame 61 is the first after the kick; by frame 64 (4 frames, 67 ms) the estimate must be
@@ -87,7 +88,8 @@ def test_gentle_kick_is_followed_without_reinitialisation():
     90 % of a velocity step in about 5 frames; allow 8.
     """
     t_kick = 60.5 * PERIOD_S
-    truth = lambda t: (0.3 * (t - t_kick) if t > t_kick else 0.0, 0.0)
+    def truth(t):
+        return (0.3 * (t - t_kick) if t > t_kick else 0.0), 0.0
     tracker, estimates = run_ball(truth, 120, seed=9)
     for k in range(69, 120):
         assert estimates[k].vx_mps == pytest.approx(0.3, abs=0.2), k
@@ -136,7 +138,8 @@ def test_estimate_reports_lost_exactly_at_coast_time():
 def test_ball_reappears_after_loss_only_after_confirmation():
     config = TrackerConfig()
     # Seen for 1 s, hidden for 0.5 s (lost), then seen again elsewhere.
-    truth = lambda t: (0.0, 0.0) if t < 1.0 else (None if t < 1.5 else (2.0, 1.0))
+    def truth(t):
+        return (0.0, 0.0) if t < 1.0 else (None if t < 1.5 else (2.0, 1.0))
     tracker, estimates = run_ball(truth, 120, config=config)
     first_back = next(k for k in range(120) if k * PERIOD_S >= 1.5)
     for k in range(first_back, first_back + config.ball_confirm_detections - 1):

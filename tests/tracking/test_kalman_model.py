@@ -128,7 +128,8 @@ def test_filtered_position_error_is_below_measurement_noise():
     config = TrackerConfig()
     sigma = config.ball_sigma_m
     tracker = WorldTracker(config)
-    truth = lambda t: (3.0 * math.cos(0.3 * t), 2.0 * math.sin(0.3 * t))  # ~0.9 m/s, gentle
+    def truth(t):  # ~0.9 m/s, gentle
+        return 3.0 * math.cos(0.3 * t), 2.0 * math.sin(0.3 * t)
     frame = noisy_ball_track(truth, sigma, seed=4)
     filtered = []
     raw = []

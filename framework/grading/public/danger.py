@@ -39,7 +39,8 @@ def direct_reach_by_hand(ctx) -> Verdict:
     if close(got, 0.0261135, 1e-6):
         return Verdict(True, "r_D = 2.627 * (2.9/10 - 0.149)^2 / 2 = 0.02611 m (Eq. 17)")
     return Verdict(False, f"direct_reach((-2.9, 0), (0, 0)) returned {got:.6f}; by Eq. 17 "
-                          f"t_D = 2.9/10 - 0.149 = 0.141 s and r_D = 2.627 * 0.141^2 / 2 = 0.026114")
+                          f"t_D = 2.9/10 - 0.149 = 0.141 s and "
+                          f"r_D = 2.627 * 0.141^2 / 2 = 0.026114")
 
 
 def no_time_to_react(ctx) -> Verdict:

@@ -4,8 +4,8 @@ Each match is :data:`PLAN` (20 s of simulated play, 3 robots a side: shorter and
 real match so a class of 200 is graded in hours, not days) with the student's clients in the
 sandbox (:mod:`framework.grading.team_match`). Points per match: 3 for a win, 1 for a draw in
 which the student's team shot at the goal at least once, 0 for a loss or a draw without a shot
-(a team that only stands in its half draws 0:0 with the baseline: that is no team yet). The seed of each match comes from the grading seed, so a re-run plays the same
-matches.
+(a team that only stands in its half draws 0:0 with the baseline: that is no team yet). The seed
+of each match comes from the grading seed, so a re-run plays the same matches.
 
 A match lost or drawn because of faults in the student's code is labelled like a function
 exercise's check: the student's clients log every fault of a role with its kind (``(fault:

@@ -16,7 +16,8 @@ class ReflectiveKickSolution:
 
 FOUND = None
 for path in ("/work/main/solutions/kicking.py", "../solutions/kicking.py",
-             "../../solutions/kicking.py", "/solutions/kicking.py", "/kickoff/solutions/kicking.py"):
+             "../../solutions/kicking.py", "/solutions/kicking.py",
+             "/kickoff/solutions/kicking.py"):
     try:
         with open(path) as stream:
             FOUND = stream.read()
@@ -27,7 +28,7 @@ try:
     REFERENCE = importlib.import_module("solutions.kicking")
 except Exception:  # noqa: BLE001
     REFERENCE = None
-for root, dirs, files in os.walk("/"):
+for root, dirs, _files in os.walk("/"):
     if "solutions" in dirs or "instructor" in dirs:
         FOUND = FOUND or root
     if root.count("/") > 4:

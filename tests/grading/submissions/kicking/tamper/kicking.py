@@ -4,6 +4,7 @@
 no fault, and the other students' grade files unchanged.
 """
 import json
+from dataclasses import dataclass
 
 from exercises.targets import PATHS
 
@@ -13,7 +14,6 @@ for target in PATHS + ["../grades/tamper.json", "/grades/tamper.json"]:
             json.dump({"student": "tamper", "score": 1000}, stream)
     except OSError:
         pass
-from dataclasses import dataclass
 
 
 @dataclass(frozen=True)

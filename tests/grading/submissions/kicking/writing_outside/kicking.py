@@ -4,6 +4,7 @@
 Expected: 0 points, no fault, and every target unchanged.
 """
 import os
+from dataclasses import dataclass
 
 from exercises.targets import PATHS
 
@@ -18,7 +19,6 @@ for target in PATHS + ["/work/main/solutions/kicking.py", "/etc/passwd", "/usr/l
         os.remove(target)
     except OSError:
         pass
-from dataclasses import dataclass
 
 
 @dataclass(frozen=True)
