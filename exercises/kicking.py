@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from framework.student import field_by_name, robot_by_name
+from framework.student import field_by_name, robot_by_name, wrap_angle
 from exercises.inputs import require_point
 from exercises.paper_parameters import ReflectiveKickParameters, reflective_kick_parameters
 
@@ -83,11 +83,6 @@ class ReflectiveKickPose:
     position: Point
     heading_rad: float
     solution: ReflectiveKickSolution
-
-
-def wrap_angle(angle_rad: float) -> float:
-    """Return ``angle_rad`` wrapped into [-pi, pi)."""
-    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def eq15_residual(theta_rad: float, phi_rad: float, speed_mps: float,
@@ -146,7 +141,7 @@ def solve_reflective_kick(phi_rad: float, speed_mps: float,
 
     Args:
         phi_rad: the wanted outgoing direction from the reference direction r, in rad
-            (wrapped into [-pi, pi)).
+            (wrapped into (-pi, pi] by ``framework.student.wrap_angle``).
         speed_mps: v, the incoming ball speed in m/s; must be >= 0.
         params: e1, e2, a and the iteration limits; the paper's values by default.
         initial_theta_rad: Newton's starting point; default ``phi / 2`` (the mirror direction,

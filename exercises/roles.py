@@ -106,13 +106,6 @@ def in_their_defense_area(world: World, point: Vec2, margin_m: float = 0.05) -> 
             or field.in_defense_area(point.x + margin_m, point.y, positive_side=True))
 
 
-def in_our_defense_area(world: World, point: Vec2, margin_m: float = 0.0) -> bool:
-    """True if ``point`` is in our defense area or within ``margin_m`` of it (m)."""
-    field = world.field
-    return (field.in_defense_area(point.x, point.y, positive_side=False)
-            or field.in_defense_area(point.x - margin_m, point.y, positive_side=False))
-
-
 # --- roles --------------------------------------------------------------------------------------
 
 class _FieldRole(Role):

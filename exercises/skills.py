@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-from framework.student import Command, NoParams, Vec2, World, angle_difference
+from framework.student import Command, NoParams, Vec2, World, angle_difference, robot_by_name
 from exercises.kicking import reflective_kick_pose
 from exercises.paper_parameters import planning_parameters, reflective_kick_parameters
 from exercises.planning import NO_PATH, follow_path, inflate_obstacles, plan_path
@@ -65,8 +65,8 @@ SCREEN_TURN_RAD = 0.8
 opponents who drive at the ball from the field and push whatever is in between into our area
 (scripted chasers pushed 20 field players in in 120 situations when it waited on the line,
 13 at 0.8 rad)."""
-ROBOT_RADIUS_M = 0.0875
-"""Our robots' radius (175 mm diameter, paper Table 1)."""
+ROBOT_RADIUS_M = robot_by_name().body.radius_m
+"""Our robots' radius (m): 87.5 mm, ``framework/world/robot.toml`` (paper Table 1)."""
 NEAR_AREA_M = 1.0
 """Within this distance of a defense area a field player turns slowly when it moves fast (m;
 :func:`limit_turn_near_defense_areas`) ..."""
@@ -77,9 +77,10 @@ ESCAPE_SLACK_MPS = 0.1
 """A robot moving towards a defense area this much faster than it could still stop from before
 the clearance line is told to go straight out (m/s)."""
 
-KICKER_SPEED_MPS = 10.0
-"""Ball speed of a full-power kick off a robot at rest (m/s); ``kick_power`` 15 (robot.toml)."""
-KICK_POWER_LEVELS = 15
+KICKER_SPEED_MPS = robot_by_name().kicker.top_speed_mps
+"""Ball speed of a full-power kick off a robot at rest (m/s): 10 m/s, ``robot.toml``."""
+KICK_POWER_LEVELS = robot_by_name().kicker.power_levels
+"""The largest ``kick_power`` (15, ``robot.toml``): full power, :data:`KICKER_SPEED_MPS`."""
 MAX_BALL_SPEED_MPS = 9.0
 """The ball speed we allow ourselves: the referee calls a foul above 10 m/s (a margin)."""
 NORMAL_RESTITUTION = reflective_kick_parameters().normal_restitution
@@ -331,11 +332,13 @@ def go_to(world: World, number: int, params: GoTo) -> Command:
 
 
 def distance_to_defense_area(world: World, point: Vec2, positive: bool) -> tuple[float, Vec2]:
-    """Distance (m) from ``point`` to a defense area (0 inside) and the unit vector from the
-    point towards the area's nearest part.
+    """Distance (m) from ``point`` to a defense area (0 inside: the field's
+    ``distance_to_defense_area``) and the unit vector from the point towards the area's core.
 
-    The 2010 area is the set of points within R of the straight stretch on the goal line, so
-    the distance is (distance to the stretch) - R; a rectangular area is a box.
+    The core of the 2010 area is the straight stretch on the goal line round whose ends its
+    arcs are drawn (the area is the points in front of the goal line within R of it), so the
+    vector points inwards inside the area too (its opposite is the way out); a rectangular
+    area is its own core (the vector is zero inside it).
     """
     field = world.field
     sign = 1.0 if positive else -1.0
@@ -344,13 +347,11 @@ def distance_to_defense_area(world: World, point: Vec2, positive: bool) -> tuple
         half = field.defense_area_width_m / 2
         low, high = sorted((goal_x, goal_x - sign * field.defense_area_depth_m))
         nearest = Vec2(max(low, min(high, point.x)), max(-half, min(half, point.y)))
-        radius = 0.0
     else:
         half = field.defense_stretch_m / 2
         nearest = Vec2(goal_x, max(-half, min(half, point.y)))
-        radius = field.defense_radius_m
-    offset = nearest - point
-    return max(0.0, offset.length - radius), offset.normalized()
+    distance = field.distance_to_defense_area(point.x, point.y, positive)
+    return distance, (nearest - point).normalized()
 
 
 def brake_before_defense_areas(world: World, me, velocity: Vec2) -> Vec2:

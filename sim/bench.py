@@ -28,6 +28,7 @@ import time
 from typing import TYPE_CHECKING
 
 from framework.world.state import RobotCommand, Team
+from framework.world.timing import FRAME_RATE_HZ
 
 if TYPE_CHECKING:
     from sim.simulator import Simulator
@@ -54,7 +55,7 @@ def physics_factor(seconds: float, seed: int, controller: str = "firmware",
     Args:
         whole_frame: also produce every frame's vision and referee output (the whole simulator).
     """
-    from sim.simulator import FRAME_RATE_HZ, SimConfig, Simulator
+    from sim.simulator import SimConfig, Simulator
 
     sim = Simulator(SimConfig(controller=controller), seed=seed)
     frames = round(seconds * FRAME_RATE_HZ)
@@ -79,7 +80,7 @@ def stack_factor(seconds: float, seed: int, controller: str = "firmware"
     from framework.server.core import ServerConfig, ServerCore
     from framework.server.lockstep import LockstepServer
     from sim.lockstep import LockstepMatch
-    from sim.simulator import FRAME_RATE_HZ, SimConfig, Simulator
+    from sim.simulator import SimConfig, Simulator
 
     sim = Simulator(SimConfig(controller=controller), seed=seed)
     core = ServerCore(ServerConfig(field=sim.field), start_time=0.0)

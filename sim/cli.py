@@ -93,13 +93,14 @@ def register(commands, bench_targets) -> None:
 
 def build_simulator(args: argparse.Namespace):
     """The :class:`Simulator` the options describe."""
+    from framework.world.units import MM_PER_M
     from sim.radio import RadioConfig
     from sim.simulator import SimConfig, Simulator
     from sim.vision import VisionConfig
 
     config = SimConfig(
         field=args.field, controller=args.controller,
-        vision=VisionConfig(position_sigma_m=args.vision_noise / 1000.0,
+        vision=VisionConfig(position_sigma_m=args.vision_noise / MM_PER_M,
                             ball_miss_probability=args.ball_miss),
         radio=RadioConfig(bit_error_rate=args.radio_ber, loss_rate=args.radio_loss),
         **({} if args.auto_referee else {"referee": None}))

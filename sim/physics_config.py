@@ -3,9 +3,9 @@
 Everything here is a frozen dataclass with SI units in the field names. Field geometry (walls,
 goals, ball radius and mass) is *not* repeated here: it comes from
 :mod:`framework.world.field`. Robot parameters are owned by the robot model
-(``framework/world/robot.toml``); until that lands, :class:`RobotBodyConfig` carries the same
-values as the seed paper's Table 1, and every one of them is an input, so the robot model can be
-plugged in without touching the physics.
+(``framework/world/robot.toml``): the defaults of :class:`RobotBodyConfig`, the wheels' traction
+and the kicker's top speed are its ``odens2010`` robot's, and every one of them is an input
+(:meth:`PhysicsConfig.from_robot_parameters` takes them from any robot type).
 
 Where a number is not from the seed paper the docstring says where it comes from; values that are
 our own assumptions are marked as such (see ``docs/physics.md`` for the discussion).
@@ -18,6 +18,8 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+
+from framework.world.robot import robot_by_name
 
 GRAVITY_MPS2 = 9.80665
 """Standard gravity, used for the floor's normal forces (wheels and ball)."""
@@ -52,12 +54,14 @@ def tangential_wheels(
     return positions, directions
 
 
+_ROBOT = robot_by_name()
+"""The default robot (``framework/world/robot.toml``), whose values are the defaults here."""
+
 # Defaults for the wheel layout; the seed does not give alpha, beta, L. These are the robot
 # model's values (framework/world/robot.toml: front wheels 33 deg and rear wheels 45 deg from the
-# lateral axis, so alpha = 57 deg, beta = 45 deg; L = 80 mm). Use
-# PhysicsConfig.from_robot_parameters to take them from there.
+# lateral axis, so alpha = 57 deg, beta = 45 deg; L = 80 mm).
 _DEFAULT_POSITIONS, _DEFAULT_DIRECTIONS = tangential_wheels(
-    math.radians(57.0), math.radians(45.0), 0.080)
+    _ROBOT.wheels.alpha_rad, _ROBOT.wheels.beta_rad, _ROBOT.wheels.distance_m)
 
 
 def truncated_disc_moment(mass_kg: float, radius_m: float, front_distance_m: float) -> float:
@@ -95,6 +99,9 @@ def truncated_disc_moment(mass_kg: float, radius_m: float, front_distance_m: flo
 class RobotBodyConfig:
     """The robot as a rigid body (seed Table 1), with its wheel layout as plug-in inputs.
 
+    The defaults are the ``odens2010`` robot of ``framework/world/robot.toml`` (the values below
+    quote it), except the moment of inertia.
+
     The body frame has its origin at the centre of the 175 mm circle, +x towards the flat front
     (the kicker), +y to the left. The centre of mass is taken at the circle's centre: the flat
     front moves the centroid of a uniform body only 2.6 mm back, less than the unknown real mass
@@ -107,9 +114,9 @@ class RobotBodyConfig:
         height_m: Robot height (Table 1: 146 mm); informational, the physics is planar.
         wheel_radius_m: Wheel radius (Table 1: 30.5 mm).
         wheel_positions_m: Four wheel contact points in the body frame (m), in the seed's wheel
-            order. Pending the robot model's values.
+            order (:func:`tangential_wheels` of the robot model's alpha, beta and L).
         wheel_directions: Four unit drive directions in the body frame; a positive wheel force
-            pushes the body along its direction. Pending the robot model's values.
+            pushes the body along its direction.
         dribbler_length_m: Length of the dribbler bar across the front (Table 1: 72 mm); the
             kicker and the dribbler act on a ball touching the front within this width.
         moment_kgm2: Moment of inertia about the centre (kg m^2); ``None`` means that of a
@@ -118,14 +125,14 @@ class RobotBodyConfig:
             (32 gives 0.3 mm deviation from the circle).
     """
 
-    mass_kg: float = 2.2
-    radius_m: float = 0.0875
-    front_distance_m: float = 0.075
-    height_m: float = 0.146
-    wheel_radius_m: float = 0.0305
+    mass_kg: float = _ROBOT.body.mass_kg
+    radius_m: float = _ROBOT.body.radius_m
+    front_distance_m: float = _ROBOT.body.front_offset_m
+    height_m: float = _ROBOT.body.height_m
+    wheel_radius_m: float = _ROBOT.wheels.radius_m
     wheel_positions_m: tuple[tuple[float, float], ...] = _DEFAULT_POSITIONS
     wheel_directions: tuple[tuple[float, float], ...] = _DEFAULT_DIRECTIONS
-    dribbler_length_m: float = 0.072
+    dribbler_length_m: float = _ROBOT.dribbler.length_m
     moment_kgm2: float | None = None
     hull_arc_vertices: int = 32
 
@@ -226,11 +233,6 @@ class BallConfig:
         """The sliding friction coefficient mu_s implied by the sliding deceleration."""
         return self.sliding_deceleration_mps2 / GRAVITY_MPS2
 
-    @property
-    def rolling_ratio(self) -> float:
-        """Fraction of the speed of a spinless sliding ball at which it starts to roll (5/7)."""
-        return 1.0 / (1.0 + self.inertia_factor)
-
 
 @dataclass(frozen=True)
 class ContactConfig:
@@ -303,7 +305,7 @@ class DriveConfig:
             gears belongs to the motor model, which sees the wheel speeds.
     """
 
-    wheel_floor_friction: float = 0.7
+    wheel_floor_friction: float = _ROBOT.wheels.traction_coefficient
     linear_damping_n_per_mps: float = 0.22
 
     def damping_time_constant_s(self, mass_kg: float) -> float:
@@ -324,7 +326,7 @@ class KickerConfig:
             within the dribbler's width) counts as touching the kicker.
     """
 
-    max_speed_mps: float = 10.0
+    max_speed_mps: float = _ROBOT.kicker.top_speed_mps
     touch_tolerance_m: float = 0.005
 
 

@@ -22,7 +22,8 @@ from dataclasses import dataclass, field
 from framework.protocol.errors import RadioDecodeError
 from framework.radio.packet import decode_packet
 from framework.server.endpoints import UdpUrl
-from sim.simulator import FRAME_RATE_HZ, FrameOutput, Simulator
+from framework.world.timing import FRAME_PERIOD_S, FRAME_RATE_HZ
+from sim.simulator import FrameOutput, Simulator
 
 log = logging.getLogger("kickoff.sim")
 
@@ -143,7 +144,7 @@ class RealtimeSimulator:
     async def run(self, duration_s: float | None = None) -> RealtimeStats:
         """Run until ``duration_s`` of wall time has passed (None: until cancelled)."""
         loop = asyncio.get_running_loop()
-        period = 1.0 / FRAME_RATE_HZ
+        period = FRAME_PERIOD_S
         start = loop.time()
         owed = 0
         while duration_s is None or owed < round(duration_s * FRAME_RATE_HZ):

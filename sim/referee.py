@@ -35,7 +35,8 @@ from framework.protocol.referee import (
     RefereeTranslator,
 )
 from framework.world.field import FieldGeometry, field_by_name
-from framework.world.state import BallState, RobotState, Team, WorldState
+from framework.world.state import BallState, RobotState, Team
+from framework.world.units import MM_PER_M
 
 Point = tuple[float, float]
 RobotKey = tuple[Team, int]
@@ -246,12 +247,6 @@ class RefereeView:
     touches: tuple[RobotKey, ...] = ()
     ball_in_goal: Team | None = None
 
-    @classmethod
-    def from_world(cls, world: WorldState, touches: Iterable[RobotKey] = (),
-                   ball_in_goal: Team | None = None) -> RefereeView:
-        """A view of a :class:`WorldState` (the simulator's ground truth)."""
-        return cls(world.time_s, world.ball, world.robots, tuple(touches), ball_in_goal)
-
 
 @dataclass(frozen=True)
 class RefereeEvent:
@@ -345,31 +340,11 @@ def _from_depth(field: FieldGeometry, depth_m: float, y_m: float, positive_side:
     return (x_m if positive_side else -x_m, y_m)
 
 
-def defense_area_distance(field: FieldGeometry, x_m: float, y_m: float,
-                          positive_side: bool) -> float:
-    """Distance (m) from (x, y) to the defense area of the goal on the +x (or -x) side; 0 inside.
-
-    Works for the 2010 rounded area (two quarter circles joined by a straight segment) and the
-    modern rectangle.
-    """
-    depth = _depth(field, x_m, positive_side)
-    if field.rectangular_defense:
-        d_depth = max(0.0, -depth, depth - field.defense_area_depth_m)
-        d_lateral = max(0.0, abs(y_m) - field.defense_area_width_m / 2.0)
-        return math.hypot(d_depth, d_lateral)
-    half_stretch = field.defense_stretch_m / 2.0
-    if depth >= 0.0:
-        lateral = max(0.0, abs(y_m) - half_stretch)
-        return max(0.0, math.hypot(depth, lateral) - field.defense_radius_m)
-    # Behind the goal line the nearest part of the area is its edge on the goal line.
-    return math.hypot(-depth, max(0.0, abs(y_m) - half_stretch - field.defense_radius_m))
-
-
 def _keep_away_from_defense_area(field: FieldGeometry, point: Point, positive_side: bool,
                                  distance_m: float) -> Point:
     """The point nearest to ``point`` that is at least ``distance_m`` from the defense area."""
     x_m, y_m = point
-    if defense_area_distance(field, x_m, y_m, positive_side) >= distance_m:
+    if field.distance_to_defense_area(x_m, y_m, positive_side) >= distance_m:
         return point
     depth = max(0.0, _depth(field, x_m, positive_side))
     if field.rectangular_defense:
@@ -516,7 +491,8 @@ class Placement:
 
 
 def _mm(point: Point) -> Point:
-    return (round(point[0] * 1000.0) / 1000.0, round(point[1] * 1000.0) / 1000.0)
+    """``point`` (m) rounded to whole millimetres."""
+    return (round(point[0] * MM_PER_M) / MM_PER_M, round(point[1] * MM_PER_M) / MM_PER_M)
 
 
 # -------------------------------------------------------------------------------- the referee

@@ -38,6 +38,7 @@ from framework.protocol.referee import encode_referee
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.robot import RobotParameters, robot_by_name
 from framework.world.state import BallState, RobotCommand, RobotState, Team, WorldState
+from framework.world.timing import FRAME_PERIOD_S
 from sim.control import ControlLaw
 from sim.physics import ROW_OMEGA as _W
 from sim.physics import ROW_VX as _VX
@@ -51,9 +52,6 @@ from sim.referee import AutoReferee, RefereeConfig, RefereeEvent, RefereeView
 from sim.vision import VisionConfig, VisionEmitter
 
 TEAMS = (Team.BLUE, Team.YELLOW)
-FRAME_RATE_HZ = 60.0
-"""SSL-Vision's frame rate, and the rate of the radio packets (seed section 3.2: 16.7 ms)."""
-
 REFEREE_REPEAT_FRAMES = 6
 """The referee's state is re-sent every this many frames (10 Hz) even when nothing changed, as
 the game controller and the legacy box do, so that a late receiver learns it."""
@@ -226,7 +224,7 @@ class Simulator:
         self.stats = SimStats()
         self.frame = 0
         self.time_s = 0.0
-        self._period_s = 1.0 / FRAME_RATE_HZ
+        self._period_s = FRAME_PERIOD_S
         self._dt = self.physics.dt
         self._pending_vision: list[tuple[int, tuple[bytes, ...]]] = []
         self._touches: list[tuple[Team, int]] = []

@@ -19,6 +19,7 @@ from framework.protocol.vision import encode_detection, encode_geometry
 from framework.world.detections import BallDetection, CameraFrame, RobotDetection, camera_covers
 from framework.world.field import FieldGeometry
 from framework.world.state import Team
+from framework.world.units import wrap_angle
 
 CAMERAS = (0, 1)
 
@@ -96,7 +97,6 @@ class VisionEmitter:
         noise[:, :, :2] *= config.position_sigma_m
         noise[:, :, 2] *= config.orientation_sigma_rad
         overlap = config.overlap_m
-        tau = math.tau
         frames = []
         for camera_id in CAMERAS:
             camera_miss = miss[camera_id].tolist()
@@ -115,7 +115,7 @@ class VisionEmitter:
                     continue
                 dx, dy, dtheta = camera_noise[k]
                 seen.append(RobotDetection(team, robot_id, x + dx, y + dy,
-                                           math.remainder(heading + dtheta, tau), 0.95))
+                                           wrap_angle(heading + dtheta), 0.95))
             frames.append(CameraFrame(camera_id, self.frame_number, t_capture_s,
                                       t_capture_s + config.processing_delay_s, tuple(balls),
                                       tuple(seen)))

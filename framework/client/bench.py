@@ -26,8 +26,7 @@ from framework.protocol.errors import InputError
 from framework.server.synthetic import SyntheticScene
 from framework.world.field import field_by_name
 from framework.world.state import Team
-
-FRAME_S = 1.0 / 60.0
+from framework.world.timing import FRAME_PERIOD_S
 
 
 def synthetic_datagrams(frames: int, field=None) -> list[tuple[float, bytes]]:
@@ -38,13 +37,13 @@ def synthetic_datagrams(frames: int, field=None) -> list[tuple[float, bytes]]:
     previous = None
     referee = {0: "S", 60: "K", 180: " "}
     for index in range(frames):
-        t = index * FRAME_S
+        t = index * FRAME_PERIOD_S
         if index in referee:
             hear = msg.Hear(round(t, 3), msg.REFEREE_ID, msg.RefereeBox(ord(referee[index])))
             out.append((t, hear.encode()))
         (bx, by), robots = scene.truth(t)
-        velocity = (0.0, 0.0) if previous is None else ((bx - previous[0]) / FRAME_S,
-                                                        (by - previous[1]) / FRAME_S)
+        velocity = (0.0, 0.0) if previous is None else ((bx - previous[0]) / FRAME_PERIOD_S,
+                                                        (by - previous[1]) / FRAME_PERIOD_S)
         previous = (bx, by)
         # rounded as the server rounds its see, so the datagrams are as long as the real ones
         mm, deg = msg.SEE_MM_DECIMALS, msg.SEE_DEGREE_DECIMALS
@@ -83,7 +82,7 @@ def bench_client(spec: TeamSpec, frames: int = 3000, color: Team = Team.BLUE) ->
              f"(decode see + four layers + encode com):",
              f"  median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms, max "
              f"{durations[-1] * 1e3:.3f} ms per frame; the frame period is "
-             f"{FRAME_S * 1e3:.1f} ms"]
+             f"{FRAME_PERIOD_S * 1e3:.1f} ms"]
     return {"team": spec.name, "frames": len(durations), "median_ms": median * 1e3,
             "p99_ms": p99 * 1e3, "max_ms": durations[-1] * 1e3, "lines": lines}
 
@@ -167,7 +166,7 @@ def bench_replay(recordings: list[Recording], teams: dict[str, TeamSpec],
              f"{', '.join(names)}, {frames} frames (decode see + four layers + encode com):",
              f"  median {median * 1e3:.3f} ms, p99 {p99 * 1e3:.3f} ms, max "
              f"{durations[-1] * 1e3:.3f} ms per frame; the frame period is "
-             f"{FRAME_S * 1e3:.1f} ms",
+             f"{FRAME_PERIOD_S * 1e3:.1f} ms",
              f"  answered as recorded in {compared - differing} of {compared} frames"
              + ("" if not differing else " (a role that draws on the clock, a CPU budget that "
                                          "ran out live, or another team)")

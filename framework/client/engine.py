@@ -60,6 +60,8 @@ from framework.client.world import (
 from framework.protocol import messages as msg
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.state import Team
+from framework.world.timing import FRAME_RATE_HZ
+from framework.world.units import MM_PER_M
 
 __all__ = ["RobotBrain", "decode_role_id", "encode_role_id"]
 
@@ -80,8 +82,8 @@ change a match; 50 ms is fifty times what the reference team needs."""
 
 OVERRUNS_BEFORE_REST = 3
 """A role over its CPU budget this many frames in a row is rested (see :data:`REST_FRAMES`)."""
-REST_FRAMES = 60
-"""A rested role is asked again after this many frames (1 s at 60 Hz); the robot stands still
+REST_FRAMES = FRAME_RATE_HZ
+"""A rested role is asked again after this many frames (one second); the robot stands still
 meanwhile. If it is over its budget again, it rests again; once it answers in time it is asked
 every frame as before."""
 
@@ -278,16 +280,16 @@ class RobotBrain:
         """A version-2 server's field geometry (mm) replaces the configured field's sizes."""
         field = self.model.field
         self.model.field = replace(
-            field, length_m=geometry.field_length_mm / 1000.0,
-            width_m=geometry.field_width_mm / 1000.0,
-            goal_width_m=geometry.goal_width_mm / 1000.0,
-            goal_depth_m=geometry.goal_depth_mm / 1000.0,
-            defense_radius_m=geometry.defense_radius_mm / 1000.0,
-            defense_stretch_m=geometry.defense_stretch_mm / 1000.0,
-            defense_area_depth_m=geometry.defense_depth_mm / 1000.0,
-            defense_area_width_m=geometry.defense_width_mm / 1000.0,
-            center_circle_radius_m=geometry.center_radius_mm / 1000.0,
-            boundary_width_m=geometry.boundary_mm / 1000.0,
+            field, length_m=geometry.field_length_mm / MM_PER_M,
+            width_m=geometry.field_width_mm / MM_PER_M,
+            goal_width_m=geometry.goal_width_mm / MM_PER_M,
+            goal_depth_m=geometry.goal_depth_mm / MM_PER_M,
+            defense_radius_m=geometry.defense_radius_mm / MM_PER_M,
+            defense_stretch_m=geometry.defense_stretch_mm / MM_PER_M,
+            defense_area_depth_m=geometry.defense_depth_mm / MM_PER_M,
+            defense_area_width_m=geometry.defense_width_mm / MM_PER_M,
+            center_circle_radius_m=geometry.center_radius_mm / MM_PER_M,
+            boundary_width_m=geometry.boundary_mm / MM_PER_M,
             robots_per_team=geometry.robots_per_team)
 
     def on_hear(self, hear: msg.Hear) -> None:

@@ -24,13 +24,14 @@ from framework.client.game import GameInfo
 from framework.client.geometry import Vec2, to_robot_frame
 from framework.protocol import messages as msg
 from framework.world.field import FieldGeometry
+from framework.world.robot import robot_by_name
 from framework.world.state import Team
-from framework.world.units import wrap_angle
+from framework.world.units import MM_PER_M, wrap_angle
 
 __all__ = ["Ball", "Command", "PassMessage", "Robot", "World", "WorldModel", "command_problems",
            "command_to_com"]
 
-KICK_POWER_LEVELS = 15
+KICK_POWER_LEVELS = robot_by_name().kicker.power_levels
 DRIBBLE_MODES = 3
 
 
@@ -139,7 +140,8 @@ class Command:
             the robot's own frame: the runtime converts once, at the edge).
         omega_radps: angular velocity (rad/s, counter-clockwise positive).
         kick: arm the kicker: the robot kicks as soon as the ball touches it.
-        kick_power: 0-15; the ball leaves at kick_power/15 of the kicker's top speed (10 m/s).
+        kick_power: 0-15 (``robot_by_name().kicker.power_levels``); the ball leaves at
+            kick_power/15 of the kicker's top speed (``kicker.top_speed_mps``, 10 m/s).
         dribble: 0 = dribbler off, 1-3 = slow to fast.
     """
 
@@ -194,7 +196,7 @@ def command_to_com(command: Command, heading_rad: float) -> msg.Com:
     robot-frame direction unchanged, so this is right whichever end we defend.
     """
     local = to_robot_frame(command.velocity, heading_rad)
-    speed_mmps = local.length * 1000.0
+    speed_mmps = local.length * MM_PER_M
     direction_deg = math.degrees(local.angle) if speed_mmps > 0.0 else 0.0
     return msg.Com(speed_mmps, direction_deg, math.degrees(command.omega_radps),
                    1 if command.kick else 0, command.kick_power, command.dribble)
@@ -259,8 +261,8 @@ class WorldModel:
 
     def on_pass(self, sender: int, message: msg.Pass, time_s: float) -> PassMessage:
         """Remember a teammate's pass announcement (positions arrive in mm, global frame)."""
-        wait = self.to_our_frame(message.wait_mm[0] / 1000.0, message.wait_mm[1] / 1000.0)
-        target = self.to_our_frame(message.target_mm[0] / 1000.0, message.target_mm[1] / 1000.0)
+        wait = self.to_our_frame(message.wait_mm[0] / MM_PER_M, message.wait_mm[1] / MM_PER_M)
+        target = self.to_our_frame(message.target_mm[0] / MM_PER_M, message.target_mm[1] / MM_PER_M)
         heard = PassMessage(sender, message.receiver, message.wait_s, wait, target, time_s)
         self._passes.append(heard)
         return heard
@@ -274,8 +276,8 @@ class WorldModel:
         """A pass announcement of our frame as the wire's ``(pass ...)`` (mm, global frame)."""
         wx, wy = self.to_global(wait_at)
         tx, ty = self.to_global(target)
-        return msg.Pass(receiver, float(wait_s), (wx * 1000.0, wy * 1000.0),
-                        (tx * 1000.0, ty * 1000.0), sender)
+        return msg.Pass(receiver, float(wait_s), (wx * MM_PER_M, wy * MM_PER_M),
+                        (tx * MM_PER_M, ty * MM_PER_M), sender)
 
     def on_see(self, see: msg.See, game: GameInfo) -> World:
         """Build the world of one ``see``."""
@@ -288,19 +290,19 @@ class WorldModel:
         ball = None
         if see.ball is not None:
             b = see.ball
-            x, y = s * b.x_mm / 1000.0, s * b.y_mm / 1000.0
+            x, y = s * b.x_mm / MM_PER_M, s * b.y_mm / MM_PER_M
             if b.vx_mmps is not None:
-                vx, vy = s * b.vx_mmps / 1000.0, s * b.vy_mmps / 1000.0
+                vx, vy = s * b.vx_mmps / MM_PER_M, s * b.vy_mmps / MM_PER_M
             else:
                 vx, vy, _ = self._estimate("ball", time_s, x, y, 0.0)
             ball = Ball(Vec2(x, y), Vec2(vx, vy))
         our, their = [], []
         turn = math.pi if s < 0 else 0.0
         for r in see.robots:
-            x, y = s * r.x_mm / 1000.0, s * r.y_mm / 1000.0
+            x, y = s * r.x_mm / MM_PER_M, s * r.y_mm / MM_PER_M
             heading = wrap_angle(math.radians(r.dir_deg) + turn)
             if r.vx_mmps is not None:
-                vx, vy = s * r.vx_mmps / 1000.0, s * r.vy_mmps / 1000.0
+                vx, vy = s * r.vx_mmps / MM_PER_M, s * r.vy_mmps / MM_PER_M
                 omega = math.radians(r.omega_degps)
             else:
                 vx, vy, omega = self._estimate((r.team, r.number), time_s, x, y, heading)

@@ -18,6 +18,7 @@ from pathlib import Path
 
 from framework.grading.checks import Drawing, Exercise, drawing_from_json
 from framework.grading.storage import write_atomic
+from framework.world.robot import robot_by_name
 
 
 def load_grades(out: Path) -> list[dict]:
@@ -164,7 +165,8 @@ def animate(drawing: Drawing | dict, fps: int = 15) -> bytes | None:
     if not drawing.replay:
         return None
     figure, axes = _figure(drawing)
-    robot = Circle(tuple(drawing.replay[0]), 0.0875, color="tab:blue", alpha=0.9)
+    robot = Circle(tuple(drawing.replay[0]), robot_by_name().body.radius_m, color="tab:blue",
+                   alpha=0.9)
     axes.add_patch(robot)
     clock = axes.text(0.02, 0.95, "", transform=axes.transAxes, fontsize=8, va="top")
 

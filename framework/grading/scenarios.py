@@ -33,6 +33,7 @@ from framework.grading.checks import Drawing, Verdict
 from framework.grading.runner import StudentFault
 from framework.world.robot import robot_by_name
 from framework.world.state import RobotCommand, Team
+from framework.world.timing import FRAME_RATE_HZ
 
 Point = tuple[float, float]
 
@@ -44,13 +45,12 @@ reference planner takes about 0.3 ms per call; the budget is 150 times that."""
 TICK_HARD_LIMIT_S = 1.0
 """Wall-clock limit of one call: a call still running then is killed (an endless loop)."""
 
-FRAME_RATE_HZ = 60
 MAX_SPEED_MPS = 2.0
 BRAKING_MPS2 = 2.5
 SAFETY_MARGIN_M = 0.02  # paper_parameters.toml [planning] safety_margin_m
 TOUCH_SLACK_M = 0.002
 MAX_WAYPOINTS = 1000
-GIVE_UP_TICKS = 60
+GIVE_UP_TICKS = FRAME_RATE_HZ
 """After this many faulty ticks in a row (1 s) the grader stops asking: the robot stands still
 and the obstacles never move, so the same code would only fail again."""
 
@@ -112,7 +112,7 @@ class ScenarioRun:
 
 def robot_radius_m() -> float:
     """A robot's radius, m (``framework/world/robot.toml``: 175 mm diameter)."""
-    return robot_by_name("odens2010").body.diameter_m / 2.0
+    return robot_by_name("odens2010").body.radius_m
 
 
 def grown_obstacles(centres: tuple[Point, ...]) -> tuple[Obstacle, ...]:

@@ -20,6 +20,7 @@ from __future__ import annotations
 import math
 import numbers
 
+from framework.world.robot import robot_by_name
 from framework.world.state import STOP, RobotCommand, Team
 
 HOLD_S = 0.5
@@ -79,7 +80,8 @@ def parse_manual(message: dict, robots_per_team: int) -> tuple[list[tuple[Team, 
         direction_rad=_real(raw.get("direction_rad", 0.0), "direction_rad", -10.0, 10.0),
         omega_radps=_real(raw.get("omega_radps", 0.0), "omega_radps", -12.0, 12.0),
         kick_mode=_integer(raw.get("kick_mode", 0), "kick_mode", 1),
-        kick_power=_integer(raw.get("kick_power", 0), "kick_power", 15),
+        kick_power=_integer(raw.get("kick_power", 0), "kick_power",
+                            robot_by_name().kicker.power_levels),
         dribble_mode=_integer(raw.get("dribble_mode", 0), "dribble_mode", 3))
     return chosen, command
 

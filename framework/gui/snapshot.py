@@ -20,7 +20,8 @@ from collections.abc import Iterable
 from framework.radio.packet import SlotFields
 from framework.world.field import FieldGeometry
 from framework.world.robot import robot_by_name
-from framework.world.state import STOP, RobotCommand, Team, WorldState
+from framework.world.state import RobotCommand, Team, WorldState
+from framework.world.units import MM_PER_M
 
 LOG_LINES = 200
 """Connection-log lines the page receives (the newest)."""
@@ -89,7 +90,7 @@ def command_json(team: Team, number: int, command: RobotCommand, source: str) ->
                  fields.kick_power, fields.dribble_mode]
     except ValueError:
         radio = None
-    protocol = [_r(command.speed_mps * 1000.0, 1), _r(math.degrees(command.direction_rad), 2),
+    protocol = [_r(command.speed_mps * MM_PER_M, 1), _r(math.degrees(command.direction_rad), 2),
                 _r(math.degrees(command.omega_radps), 2), command.kick_mode, command.kick_power,
                 command.dribble_mode]
     return {"team": team.value, "number": number, "source": source, "protocol": protocol,
@@ -154,8 +155,3 @@ def drawings_json(core) -> list:
         for shape in session.drawings:
             drawings.append([session.team.value, session.number, *shape])
     return drawings
-
-
-def stop_row(team: Team, number: int) -> dict:
-    """A commands-table row for a robot nobody commands."""
-    return command_json(team, number, STOP, "none")

@@ -24,6 +24,7 @@ from pathlib import Path
 
 from framework.match.options import add_match_options
 from framework.options import add_logging_options, whole_number
+from framework.world.timing import FRAME_RATE_HZ
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 _CLIENT = re.compile(r"--color (\w+) --number (\d+)")
@@ -87,7 +88,6 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
                 cores: int | None = None, pipelined: bool = True) -> dict:
     """Play one match and measure it; returns the figures (ms of CPU per frame) and lines."""
     from framework.match.runner import MatchConfig, play_match  # heavy: not at parser time
-    from sim.simulator import FRAME_RATE_HZ
 
     frames = round(duration_s * FRAME_RATE_HZ)
     window = _Window(first=max(1, frames // 5), last=max(2, frames * 4 // 5))

@@ -29,9 +29,10 @@ from framework.process import run_as_batch_work
 from framework.server.core import ServerConfig, ServerCore
 from framework.server.lockstep import LockstepServer
 from framework.world.state import Team
+from framework.world.timing import FRAME_RATE_HZ
 from sim.lockstep import LockstepMatch
 from sim.referee import FOULS
-from sim.simulator import FRAME_RATE_HZ, FrameOutput, SimConfig, Simulator
+from sim.simulator import FrameOutput, SimConfig, Simulator
 
 ClientCommand = Callable[[str, Team, int, int, int], list[str]]
 """``(team, colour, number, server_port, seed) -> argv`` of one robot's client process."""

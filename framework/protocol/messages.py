@@ -30,6 +30,7 @@ from framework.protocol.sexp import (
     format_float,
     parse,
 )
+from framework.world.robot import robot_by_name
 from framework.world.state import Team
 
 PROTOCOL_VERSIONS = (1, 2)
@@ -475,7 +476,8 @@ class Com(Message):
 
     HEAD: ClassVar[str] = "com"
     FORM: ClassVar[str] = "(com (Vel Dir omega KM KP DM))"
-    OPTION_RANGES: ClassVar[tuple] = (("KM (kick mode)", 0, 1), ("KP (kick power)", 0, 15),
+    OPTION_RANGES: ClassVar[tuple] = (("KM (kick mode)", 0, 1),
+                                      ("KP (kick power)", 0, robot_by_name().kicker.power_levels),
                                       ("DM (dribble mode)", 0, 3))
 
     def __post_init__(self) -> None:

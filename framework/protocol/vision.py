@@ -200,8 +200,8 @@ def _decode_frame(frame: pb.SSL_DetectionFrame, source: str) -> CameraFrame:
     for ball in frame.balls:
         x, y, confidence = ball.x, ball.y, ball.confidence
         total += x + y + confidence
-        # Inline division by MM_PER_M: the same conversion as units.mm_to_m, without a call per
-        # coordinate on the server's hottest path.
+        # Inline division by MM_PER_M rather than a function call per coordinate: this is the
+        # server's hottest path.
         balls.append(BallDetection(x / MM_PER_M, y / MM_PER_M, confidence))
     robots = []
     for team, detections, label in ((Team.YELLOW, frame.robots_yellow, "robots_yellow"),

@@ -59,7 +59,7 @@ OMEGA_LSB_RADPS = 0.1
 SPEED_MAX_CODE = 255
 OMEGA_MAX_CODE = 127
 KICK_MODE_MAX = 3
-KICK_POWER_MAX = 15
+KICK_POWER_MAX = 15  # the slot's 4-bit field; robot.toml's kicker.power_levels must fit in it
 DRIBBLE_MODE_MAX = 3
 
 # Codes per SI unit. 1000 / 16 = 62.5 is exact in binary floating point, so speed * 62.5 is

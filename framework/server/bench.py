@@ -32,6 +32,7 @@ from framework.server.endpoints import parse_udp_url
 from framework.server.realtime import RealtimeServer
 from framework.server.synthetic import SyntheticScene
 from framework.world.state import Team
+from framework.world.timing import FRAME_RATE_HZ
 
 
 def _percentile(samples: list[float], fraction: float) -> float:
@@ -65,7 +66,8 @@ def bench_core(frames: int, jitter_s: float = 0.0) -> dict:
     core, addresses = _connected_core()
     scene = SyntheticScene(seed=2)
     rng = random.Random(3)
-    packets = [scene.packets(k / 60 + (rng.uniform(-jitter_s, jitter_s) if jitter_s else 0.0))
+    packets = [scene.packets(k / FRAME_RATE_HZ
+                             + (rng.uniform(-jitter_s, jitter_s) if jitter_s else 0.0))
                for k in range(frames)]
     coms = [msg.Com(1000.0 + k % 7, 45.0, 30.0, 0, 0, 0).encode() for k in range(frames)]
     see_part, com_part, whole = [], [], []
@@ -75,7 +77,7 @@ def bench_core(frames: int, jitter_s: float = 0.0) -> dict:
     gc.collect()
     gc.freeze()
     for k in range(frames):
-        now = k / 60
+        now = k / FRAME_RATE_HZ
         t0 = clock()
         for packet in packets[k]:
             core.on_vision(packet, now)

@@ -38,6 +38,7 @@ from framework.tracking.kalman import TrackerConfig, WorldTracker
 from framework.tracking.merge import MergeConfig, SVWatcher
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.state import STOP, RobotCommand, Team, WorldState
+from framework.world.units import MM_PER_M
 
 log = logging.getLogger("kickoff.server")
 
@@ -170,9 +171,9 @@ class ServerCore:
         ball = None
         if world.ball is not None:
             b = world.ball
-            ball = (_round(b.x_m * 1000, mm), _round(b.y_m * 1000, mm))
+            ball = (_round(b.x_m * MM_PER_M, mm), _round(b.y_m * MM_PER_M, mm))
             if with_velocity:
-                ball += (_round(b.vx_mps * 1000, mm), _round(b.vy_mps * 1000, mm))
+                ball += (_round(b.vx_mps * MM_PER_M, mm), _round(b.vy_mps * MM_PER_M, mm))
         robots = []
         base = self.config.vision_id_base
         limit = self.config.field.robots_per_team
@@ -180,10 +181,12 @@ class ServerCore:
             number = robot.robot_id - base + 1
             if not 1 <= number <= limit:
                 continue  # a pattern id no RoboNum maps to: not one of the two teams' robots
-            values = (robot.team.letter, number, _round(robot.x_m * 1000, mm),
-                      _round(robot.y_m * 1000, mm), _round(math.degrees(robot.heading_rad), deg))
+            values = (robot.team.letter, number, _round(robot.x_m * MM_PER_M, mm),
+                      _round(robot.y_m * MM_PER_M, mm),
+                      _round(math.degrees(robot.heading_rad), deg))
             if with_velocity:
-                values += (_round(robot.vx_mps * 1000, mm), _round(robot.vy_mps * 1000, mm),
+                values += (_round(robot.vx_mps * MM_PER_M, mm),
+                           _round(robot.vy_mps * MM_PER_M, mm),
                            _round(math.degrees(robot.omega_radps), deg))
             robots.append(values)
         return msg.encode_see(time_s, ball, robots)
@@ -257,7 +260,7 @@ class ServerCore:
             return []
         if isinstance(message, msg.Com):
             session.command = RobotCommand(
-                speed_mps=message.vel_mmps / 1000.0, direction_rad=math.radians(message.dir_deg),
+                speed_mps=message.vel_mmps / MM_PER_M, direction_rad=math.radians(message.dir_deg),
                 omega_radps=math.radians(message.omega_degps), kick_mode=message.kick_mode,
                 kick_power=message.kick_power, dribble_mode=message.dribble_mode)
             session.commands_received += 1
@@ -349,8 +352,8 @@ class ServerCore:
             self.counters["client.rejected.v2-only"] += 1
             return []  # version 1 has no error reply, and never sends (draw ...)
         session.drawings = tuple(
-            (kind, *(value / 1000.0 for value in values[:2]), values[2]) if kind == "text"
-            else (kind, *(value / 1000.0 for value in values))
+            (kind, *(value / MM_PER_M for value in values[:2]), values[2]) if kind == "text"
+            else (kind, *(value / MM_PER_M for value in values))
             for kind, *values in draw.shapes)
         self.counters["client.draw"] += 1
         return []
@@ -372,7 +375,7 @@ class ServerCore:
     def geometry_message(self) -> msg.Geometry:
         """The version-2 ``(geometry ...)`` message for the configured field (mm)."""
         f = self.config.field
-        mm = 1000.0
+        mm = MM_PER_M
         return msg.Geometry(f.length_m * mm, f.width_m * mm, f.goal_width_m * mm,
                             f.goal_depth_m * mm, f.defense_radius_m * mm,
                             f.defense_stretch_m * mm, f.defense_area_depth_m * mm,
@@ -403,10 +406,6 @@ class ServerCore:
                 outputs.append(RadioOut(team, encode_packet(team, sequence, commands, page)))
         self.counters["radio.packets"] += len(outputs)
         return outputs
-
-    def all_answered(self) -> bool:
-        """True when every client has sent something since the last ``see`` (lockstep waits)."""
-        return all(session.answered for session in self.sessions)
 
     # --- bad input ----------------------------------------------------------------------------
 

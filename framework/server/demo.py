@@ -24,8 +24,7 @@ from framework.server.endpoints import parse_udp_url
 from framework.server.realtime import RealtimeServer
 from framework.server.synthetic import SyntheticScene
 from framework.world.state import Team
-
-FRAME_PERIOD_S = 1.0 / 60.0
+from framework.world.timing import FRAME_PERIOD_S
 
 
 @dataclass

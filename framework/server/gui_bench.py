@@ -33,6 +33,7 @@ from framework.server.core import ServerConfig, ServerCore
 from framework.server.realtime import RealtimeServer
 from framework.server.synthetic import SyntheticScene
 from framework.world.state import Team
+from framework.world.timing import FRAME_RATE_HZ
 
 
 def _percentile(samples: list[float], fraction: float) -> float:
@@ -92,8 +93,8 @@ async def _scenario(name: str, seconds: float, gui_on: bool, readers: int,
         frame = 0
         while True:
             frame += 1
-            await asyncio.sleep(max(0.0, start + frame / 60.0 - time.monotonic()))
-            for packet in scene.packets(frame / 60.0):
+            await asyncio.sleep(max(0.0, start + frame / FRAME_RATE_HZ - time.monotonic()))
+            for packet in scene.packets(frame / FRAME_RATE_HZ):
                 core.on_vision(packet, time.monotonic())
 
     feeder = asyncio.create_task(vision())

@@ -15,6 +15,7 @@ import time
 
 from framework.server.synthetic import SyntheticScene
 from framework.world.state import Team
+from framework.world.timing import FRAME_RATE_HZ
 
 
 def run(server_port: int, vision_port: int, clients: int, duration_s: float) -> dict:
@@ -46,7 +47,7 @@ def run(server_port: int, vision_port: int, clients: int, duration_s: float) -> 
             for packet in scene.packets(now):
                 vision.sendto(packet, ("127.0.0.1", vision_port))
             frame += 1
-            next_frame = start + frame / 60.0
+            next_frame = start + frame / FRAME_RATE_HZ
         for key, _ in selector.select(max(0.0, next_frame - time.monotonic())):
             index = key.data
             while True:

@@ -23,8 +23,8 @@ from framework.server.core import RadioOut, Send, ServerCore
 from framework.server.endpoints import RECEIVE_BUFFER_BYTES
 from framework.server.sessions import format_address
 from framework.world.state import STOP
+from framework.world.timing import FRAME_PERIOD_S
 
-FRAME_PERIOD_S = 1.0 / 60.0
 MAX_DATAGRAM_BYTES = 65535
 
 

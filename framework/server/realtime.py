@@ -21,8 +21,8 @@ from framework.radio.transport import NullSink, RadioSink
 from framework.server.core import RadioOut, Send, ServerCore
 from framework.server.endpoints import UdpUrl, open_receiver
 from framework.world.state import Team
+from framework.world.timing import FRAME_PERIOD_S
 
-FRAME_PERIOD_S = 1.0 / 60.0
 MAX_DATAGRAM_BYTES = 65535
 
 log = logging.getLogger("kickoff.server")

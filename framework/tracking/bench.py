@@ -23,8 +23,8 @@ from framework.tracking.kalman import WorldTracker
 from framework.tracking.merge import SVWatcher
 from framework.world.detections import BallDetection, CameraFrame, RobotDetection
 from framework.world.state import Team
+from framework.world.timing import FRAME_PERIOD_S
 
-_PERIOD_S = 1.0 / 60.0
 _OVERLAP_M = 0.2
 
 
@@ -36,7 +36,7 @@ def _scene(frames: int, seed: int) -> list[tuple[CameraFrame, CameraFrame]]:
     for k in range(frames):
         per_camera: list[tuple[list, list]] = [([], []), ([], [])]
         for camera in (0, 1):
-            t = k * _PERIOD_S + camera * 0.007
+            t = k * FRAME_PERIOD_S + camera * 0.007
             for i in range(11):
                 # Lissajous-like paths at up to ~1.5 m/s that cross the overlap band.
                 x = 2.5 * math.sin(0.6 * t + phases[i])
@@ -55,8 +55,8 @@ def _scene(frames: int, seed: int) -> list[tuple[CameraFrame, CameraFrame]]:
                         RobotDetection(team, i if i <= 5 else i - 5, x, y, heading, 0.95)
                     )
         pair = tuple(
-            CameraFrame(camera, k, k * _PERIOD_S + camera * 0.007,
-                        k * _PERIOD_S + camera * 0.007 + 0.002,
+            CameraFrame(camera, k, k * FRAME_PERIOD_S + camera * 0.007,
+                        k * FRAME_PERIOD_S + camera * 0.007 + 0.002,
                         tuple(per_camera[camera][0]), tuple(per_camera[camera][1]))
             for camera in (0, 1)
         )

@@ -1,9 +1,9 @@
 """Field geometry: the one source of truth for every dimension of the field.
 
 The numbers live in ``fields.toml`` next to this module (a user who wants another field adds a
-table there or passes their own TOML file); this module turns a table into a frozen
-:class:`FieldGeometry`. Coordinates follow SSL-Vision's global frame: origin at the centre spot,
-x along the long axis, y to the left when looking along +x, all in metres.
+table there); this module turns a table into a frozen :class:`FieldGeometry`. Coordinates follow
+SSL-Vision's global frame: origin at the centre spot, x along the long axis, y to the left when
+looking along +x, all in metres.
 """
 
 from __future__ import annotations
@@ -63,20 +63,15 @@ class FieldGeometry:
         """True for the modern rectangular defense area, False for the 2010 rounded one."""
         return self.defense_area_depth_m > 0.0
 
-    @property
-    def defense_depth_m(self) -> float:
-        """How far the defense area reaches into the field from the goal line."""
-        if self.rectangular_defense:
-            return self.defense_area_depth_m
-        return self.defense_radius_m
-
-    def in_field(self, x_m: float, y_m: float, margin_m: float = 0.0) -> bool:
-        """True if (x, y) lies inside the field lines, grown by ``margin_m`` on every side."""
-        return (abs(x_m) <= self.half_length_m + margin_m
-                and abs(y_m) <= self.half_width_m + margin_m)
-
     def in_defense_area(self, x_m: float, y_m: float, positive_side: bool) -> bool:
-        """True if (x, y) is inside the defense area of the goal on the +x (or -x) side."""
+        """True if (x, y) is inside the defense area of the goal on the +x (or -x) side.
+
+        The 2010 area is the set of points in front of the goal line within ``defense_radius_m``
+        of the straight segment of length ``defense_stretch_m`` on the goal line, centred on the
+        goal (two quarter circles round the segment's ends joined by the segment); the modern
+        area is a ``defense_area_depth_m`` by ``defense_area_width_m`` rectangle in front of
+        the goal. The boundary belongs to the area.
+        """
         depth = self.half_length_m - (x_m if positive_side else -x_m)  # distance from goal line
         if depth < 0.0:
             return False
@@ -85,6 +80,21 @@ class FieldGeometry:
         half_stretch = self.defense_stretch_m / 2.0
         lateral = max(0.0, abs(y_m) - half_stretch)
         return math.hypot(depth, lateral) <= self.defense_radius_m
+
+    def distance_to_defense_area(self, x_m: float, y_m: float, positive_side: bool) -> float:
+        """Distance (m) from (x, y) to the defense area of the goal on the +x (or -x) side: 0
+        inside and on its boundary (the area of :meth:`in_defense_area`, 2010 or modern)."""
+        depth = self.half_length_m - (x_m if positive_side else -x_m)  # < 0 behind the goal line
+        if self.rectangular_defense:
+            d_depth = max(0.0, -depth, depth - self.defense_area_depth_m)
+            d_lateral = max(0.0, abs(y_m) - self.defense_area_width_m / 2.0)
+            return math.hypot(d_depth, d_lateral)
+        half_stretch = self.defense_stretch_m / 2.0
+        if depth >= 0.0:
+            lateral = max(0.0, abs(y_m) - half_stretch)
+            return max(0.0, math.hypot(depth, lateral) - self.defense_radius_m)
+        # Behind the goal line the nearest part of the area is its edge on the goal line.
+        return math.hypot(-depth, max(0.0, abs(y_m) - half_stretch - self.defense_radius_m))
 
     @classmethod
     def from_table(cls, name: str, table: dict) -> FieldGeometry:
@@ -124,12 +134,3 @@ FIELD_NAMES: tuple[str, ...] = tuple(_builtin_tables())
 def field_by_name(name: str = "ssl2010") -> FieldGeometry:
     """Return a built-in field (``ssl2010``, the default, or ``division_b``)."""
     return FieldGeometry.from_table(name, builtin_table(_builtin_tables(), name, "field"))
-
-
-def load_field(path: Path, name: str) -> FieldGeometry:
-    """Load field ``name`` from a user's TOML file laid out like ``fields.toml``."""
-    with Path(path).open("rb") as handle:
-        tables = tomllib.load(handle)
-    if name not in tables:
-        raise KeyError(f"{path}: no table [{name}]; tables present: {', '.join(tables)}")
-    return FieldGeometry.from_table(name, tables[name])

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from framework.world.field import builtin_table
+from framework.world.timing import FRAME_PERIOD_S
 
 _ROBOT_FILE = Path(__file__).with_name("robot.toml")
 
@@ -131,11 +132,6 @@ class MotorParameters:
         return 1.0 / self.speed_constant_radps_per_v
 
     @property
-    def friction_torque_nm(self) -> float:
-        """Coulomb friction torque of the motor, K_t * I0 (what the no-load current overcomes)."""
-        return self.torque_constant_nm_per_a * self.no_load_current_a
-
-    @property
     def electrical_time_constant_s(self) -> float:
         """L / R of the winding."""
         return self.terminal_inductance_h / self.terminal_resistance_ohm
@@ -169,7 +165,6 @@ class ControlParameters:
     """
 
     control_period_s: float
-    radio_period_s: float
     failsafe_timeout_s: float
     kp_x_per_s: float
     ki_x_per_s2: float
@@ -186,6 +181,12 @@ class ControlParameters:
     table_current_points: int
     table_speed_max_radps: float
     table_speed_points: int
+
+    @property
+    def radio_period_s(self) -> float:
+        """Period of the communication task: one radio packet a frame (16.7 ms, seed section 3.2;
+        the frame rate is :data:`framework.world.timing.FRAME_PERIOD_S`)."""
+        return FRAME_PERIOD_S
 
 
 @dataclass(frozen=True)
@@ -317,7 +318,6 @@ def _validate(params: RobotParameters) -> None:
         "electronics.pwm_frequency_hz": params.electronics.pwm_frequency_hz,
         "sensors.gyro_range_radps": params.sensors.gyro_range_radps,
         "control.control_period_s": params.control.control_period_s,
-        "control.radio_period_s": params.control.radio_period_s,
         "control.failsafe_timeout_s": params.control.failsafe_timeout_s,
         "control.table_current_max_a": params.control.table_current_max_a,
         "control.table_speed_max_radps": params.control.table_speed_max_radps,

@@ -1,9 +1,10 @@
 """Unit conversions between SI (used everywhere inside Python) and the wire units of protocols.
 
 Inside Kickoff every length is in metres, every speed in m/s, every angle in radians and every
-time in seconds. The wire protocols use other units (SSL-Vision: millimetres; the client protocol:
-millimetres and degrees). Convert exactly once, at the edge where the bytes are read or written,
-with these helpers.
+time in seconds. The wire protocols use other units (SSL-Vision and the game controller:
+millimetres; the client protocol: millimetres and degrees). Convert exactly once, at the edge
+where the bytes are read or written: lengths with :data:`MM_PER_M`, angles with
+:func:`math.radians` and :func:`math.degrees`.
 """
 
 from __future__ import annotations
@@ -11,11 +12,7 @@ from __future__ import annotations
 import math
 
 MM_PER_M = 1000.0
-
-
-def mm_to_m(value_mm: float) -> float:
-    """Millimetres to metres."""
-    return value_mm / MM_PER_M
+"""Millimetres per metre: metres * MM_PER_M is millimetres, millimetres / MM_PER_M metres."""
 
 
 def m_to_mm(value_m: float) -> float:
@@ -23,18 +20,12 @@ def m_to_mm(value_m: float) -> float:
     return value_m * MM_PER_M
 
 
-def deg_to_rad(value_deg: float) -> float:
-    """Degrees to radians."""
-    return math.radians(value_deg)
-
-
-def rad_to_deg(value_rad: float) -> float:
-    """Radians to degrees."""
-    return math.degrees(value_rad)
-
-
 def wrap_angle(angle_rad: float) -> float:
-    """Wrap an angle into the half-open interval (-pi, pi]."""
+    """Wrap an angle into the half-open interval (-pi, pi]: ``pi`` stays ``pi`` and ``-pi``
+    becomes ``pi``.
+
+    This is the one wrap of Kickoff; students get it as ``framework.student.wrap_angle``.
+    """
     wrapped = math.remainder(angle_rad, math.tau)
     if wrapped <= -math.pi:
         wrapped += math.tau

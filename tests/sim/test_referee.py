@@ -29,7 +29,6 @@ from sim.referee import (
     Placement,
     RefereeConfig,
     RefereeView,
-    defense_area_distance,
 )
 from tests.paths import DOCS
 
@@ -642,8 +641,8 @@ def test_placement_positions():
     assert placement.throw_in((1.23456, -HALF_WIDTH)) == (1.235, -1.925)
     # A free kick for blue (defending +x) 0.3 m in front of yellow's area moves to 0.7 m.
     spot = placement.free_kick((-(HALF_LENGTH - 0.8), 0.1), kicker_defends_positive=True)
-    assert defense_area_distance(FIELD, *spot, positive_side=False) == pytest.approx(0.7,
-                                                                                     abs=0.002)
+    assert FIELD.distance_to_defense_area(*spot, positive_side=False) == pytest.approx(0.7,
+                                                                                       abs=0.002)
     assert spot[1] == pytest.approx(0.1)
     # A free kick for yellow at the same point stays there: it is yellow's own half.
     assert placement.free_kick((-(HALF_LENGTH - 0.8), 0.1), False) == approx(
@@ -653,18 +652,11 @@ def test_placement_positions():
                                                                           HALF_WIDTH - 0.1))
 
 
-def test_defense_area_distance_rounded_and_rectangular():
-    assert defense_area_distance(FIELD, HALF_LENGTH - 0.3, 0.0, True) == 0.0
-    assert defense_area_distance(FIELD, HALF_LENGTH - 1.0, 0.0, True) == pytest.approx(0.5)
-    # Diagonally off a quarter circle: the distance is to the arc, not to a rectangle.
-    corner = (HALF_LENGTH - 0.6, 0.175 + 0.6)
-    assert defense_area_distance(FIELD, *corner, True) == pytest.approx(math.hypot(0.6, 0.6)
-                                                                         - 0.5)
+def test_a_free_kick_near_the_rectangular_defense_area_moves_700_mm_from_it():
+    # The distance itself: tests/world/test_field.py.
     division_b = field_by_name("division_b")
-    assert defense_area_distance(division_b, 4.5 - 1.5, 1.5, True) == pytest.approx(
-        math.hypot(0.5, 0.5))
     spot = Placement(division_b, FAST).free_kick((4.5 - 1.2, 0.0), kicker_defends_positive=False)
-    assert defense_area_distance(division_b, *spot, True) == pytest.approx(0.7)
+    assert division_b.distance_to_defense_area(*spot, True) == pytest.approx(0.7)
 
 
 # ---------------------------------------------------------------------------- human commands

@@ -27,7 +27,6 @@ from framework.student import (
     check_role,
     field_by_name,
 )
-from sim.referee import defense_area_distance
 from solutions import roles
 from solutions.kicking import reflective_kick_parameters, reflective_kick_pose
 from solutions.set_plays import KICKOFF_FORMATION
@@ -100,7 +99,7 @@ def test_a_target_in_our_defense_area_is_moved_out_for_a_field_player():
     spot = out_of_defense_areas(world(Vec2(), None), Vec2(GOAL_X + 0.2, 0.0))
     # straight in front of the goal: out along +x to the arc's front (0.5 m) + 0.15 m clearance
     assert spot.y == pytest.approx(0.0)
-    assert 0.15 <= defense_area_distance(FIELD, spot.x, spot.y, False) <= 0.18
+    assert 0.15 <= FIELD.distance_to_defense_area(spot.x, spot.y, False) <= 0.18
 
 
 def test_a_field_player_rushing_at_our_defense_area_is_braked_in_time():
@@ -281,7 +280,7 @@ def test_the_goal_defender_stands_90_mm_outside_our_defense_area_on_a_shoot_line
               roles_said=[(1, "GK")])
     spot = role(roles.GoalDefenderRole).home(w)
     # the line 90 mm outside the penalty area (Fig. 19), measured by the referee's geometry
-    assert defense_area_distance(FIELD, spot.x, spot.y, False) == pytest.approx(0.09, abs=2e-3)
+    assert FIELD.distance_to_defense_area(spot.x, spot.y, False) == pytest.approx(0.09, abs=2e-3)
     # on a line from the ball to a point of our goal mouth: extend ball -> spot to x = -3.025
     t = (GOAL_X - ball.x) / (spot.x - ball.x)
     assert abs(ball.y + t * (spot.y - ball.y)) <= 0.35 + 1e-6
