@@ -22,7 +22,16 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(MAKE) -C firmware test
+	$(MAKE) lint
 	$(PY) -m pytest -q
+
+# The linters, configured in pyproject.toml: ruff, mypy (strict on framework.student's modules)
+# and the import contracts (tests/test_lint.py and tests/test_layers.py hold them under pytest).
+.PHONY: lint
+lint: $(STAMP)
+	$(PY) -m ruff check .
+	$(PY) -m mypy
+	$(VENV)/bin/lint-imports
 
 # Regenerate the protobuf Python modules from framework/protocol/proto/*.proto.
 proto: $(STAMP)

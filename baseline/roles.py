@@ -20,6 +20,8 @@ KICK_POWER = 10
 def _drive(world: World, number: int, target: Vec2, face_rad: float, speed_mps: float,
            kick: bool = False) -> Command:
     me = world.our_robot(number)
+    if me is None:  # not seen: a role's tick does not run then
+        return Command.stop()
     error = target - me.position
     velocity = error * 3.0
     if velocity.length > speed_mps:

@@ -59,6 +59,7 @@ from exercises.skills import (
     Kick,
     ReflectiveKick,
     ball_coming_to,
+    ball_position,
     best_pass,
     best_shot,
     face_ball,
@@ -142,7 +143,7 @@ class _FieldRole(Role):
 
     def face(self, world: World) -> float:
         """The heading that faces the ball (rad)."""
-        return (world.ball.position - self.me(world).position).angle
+        return (ball_position(world) - self.me(world).position).angle
 
     def wait_at(self, world: World, spot: Vec2) -> Command:
         """Stand at ``spot`` facing the ball."""
@@ -174,7 +175,7 @@ class _FieldRole(Role):
         """False when the ball is in their defense area (or next to it) or is the goalkeeper's
         (in ours or within ``KEEPER_BALL_M`` of it, :func:`solutions.skills.goalkeepers_ball`):
         field players stay out."""
-        ball = world.ball.position
+        ball = ball_position(world)
         return not (in_their_defense_area(world, ball) or goalkeepers_ball(world))
 
 
@@ -219,7 +220,7 @@ class AttackerRole(_FieldRole):
 
 def someone_else_at_ball(world: World, number: int) -> bool:
     """True if a robot other than ``number`` (either team) is within ``TOUCH_M`` of the ball."""
-    ball = world.ball.position
+    ball = ball_position(world)
     return any(r.position.distance_to(ball) <= TOUCH_M for r in world.their_robots) or any(
         r.position.distance_to(ball) <= TOUCH_M for r in world.our_robots if r.number != number)
 
@@ -227,7 +228,8 @@ def someone_else_at_ball(world: World, number: int) -> bool:
 def stand_off(world: World, number: int) -> Command:
     """Keep 0.35 m from the ball, facing it (a robot that must not touch it now)."""
     me = world.our_robot(number)
-    ball = world.ball.position
+    assert me is not None  # a role runs only while its robot is seen
+    ball = ball_position(world)
     return go_to(world, number, GoTo(keep_away(me.position, ball, 0.35),
                                      (ball - me.position).angle, avoid_ball_m=0.3))
 

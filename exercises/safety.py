@@ -31,7 +31,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from framework.student import FieldGeometry, field_by_name
-from exercises.inputs import require_point, require_points
+from exercises.inputs import as_point, require_point, require_points
 
 Point = tuple[float, float]
 
@@ -138,7 +138,7 @@ def best_course(start: Point, targets: Sequence[Point], obstacles: Sequence[Poin
         raise ValueError("best_course needs at least one target; pass your receivers or goal "
                          "points")
     # YOUR CODE HERE
-    return CourseChoice(0, tuple(targets[0]), 0.0)
+    return CourseChoice(0, as_point(targets[0]), 0.0)
 
 
 def best_reflective_course(start: Point, kick_points: Sequence[Point], end: Point,
@@ -162,7 +162,7 @@ def best_reflective_course(start: Point, kick_points: Sequence[Point], end: Poin
         raise ValueError("best_reflective_course needs at least one kick point (a teammate)")
     values = [reflective_course_safety(start, r, end, obstacles) for r in kick_points]
     best = max(range(len(values)), key=lambda k: (values[k], -k))
-    return CourseChoice(best, tuple(kick_points[best]), values[best])
+    return CourseChoice(best, as_point(kick_points[best]), values[best])
 
 
 def goal_posts(field: FieldGeometry | None = None,

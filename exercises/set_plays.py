@@ -32,13 +32,16 @@ before another robot's is the referee's "double touch".
 
 from __future__ import annotations
 
-from framework.student import Command, GameState, Role, SetPlay, Vec2, World
+from typing import Protocol
+
+from framework.student import Command, GameState, SetPlay, Vec2, World
 from exercises.skills import GENTLE_APPROACH_SPEED_MPS as GENTLE
 from exercises.skills import (
     STAGING_M,
     STOP_SPEED_MPS,
     GoTo,
     Kick,
+    ball_position,
     best_pass,
     best_shot,
     go_to,
@@ -97,7 +100,7 @@ def penalty_spot(world: World, number: int) -> Vec2:
 def kicker_wait(world: World, number: int) -> Command:
     """Our kicker before the start: ``STAGING_M`` behind the ball on the line to the best goal
     point (Eq. 16), facing it, walking round the ball."""
-    ball = world.ball.position
+    ball = ball_position(world)
     aim = Vec2(*best_shot(world).target)
     line = (aim - ball).normalized()
     spot = ball - line * STAGING_M
@@ -106,7 +109,18 @@ def kicker_wait(world: World, number: int) -> Command:
     return go_to(world, number, GoTo(spot, line.angle, STOP_SPEED_MPS, avoid_ball_m=0.2))
 
 
-def take_set_play(world: World, number: int, role: Role | None) -> Command:
+class PassAnnouncer(Protocol):
+    """What :func:`take_set_play` needs of the kicker's role to announce a pass: the
+    :class:`Role`'s ``say_pass`` and a ``ready_to_announce`` (the field roles of
+    :mod:`solutions.roles` have both)."""
+
+    def say_pass(self, receiver: int, wait_at: Vec2, target: Vec2,
+                 wait_s: float = 3.0) -> None: ...
+
+    def ready_to_announce(self, world: World) -> bool: ...
+
+
+def take_set_play(world: World, number: int, role: PassAnnouncer | None) -> Command:
     """Our kicker takes the set play (``world.game.state`` is "Set play" and it is ours).
 
     Kick-off, penalty and direct free kick: a shot at the goal point with the highest value of
@@ -121,7 +135,7 @@ def take_set_play(world: World, number: int, role: Role | None) -> Command:
         role: the kicker's role object, which says the pass (it has ``say_pass`` and
             ``ready_to_announce``); None takes the kick without announcing anything.
     """
-    ball = world.ball.position
+    ball = ball_position(world)
     if world.game.set_play is SetPlay.INDIRECT_FREE_KICK:
         receiver = best_pass(world, number)
         if receiver is not None:

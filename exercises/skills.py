@@ -493,6 +493,14 @@ def escaping_defense_area(world: World, me) -> bool:
     return False
 
 
+def ball_position(world: World) -> Vec2:
+    """Where the ball is, for code that runs only while it is seen (a role's play, our set
+    play); a LookupError otherwise, as :meth:`Role.me` raises for the robot."""
+    if world.ball is None:
+        raise LookupError("the ball is not seen")
+    return world.ball.position
+
+
 def face_ball(world: World, number: int, params: NoParams = NoParams()) -> Command:
     """Turn on the spot to face the ball (the paper's "turn to the ball")."""
     me = world.our_robot(number)
@@ -547,6 +555,8 @@ class Kick:
 
 def kick_line(world: World, aim: Vec2) -> tuple[Vec2, Vec2]:
     """The ball's position a moment ahead (m) and the unit vector from it to ``aim``."""
+    if world.ball is None:
+        raise LookupError("the ball is not seen")
     ball = world.ball.position + world.ball.velocity * 0.1
     shot = (aim - ball).normalized()
     if shot.length == 0.0:

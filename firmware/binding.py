@@ -381,7 +381,8 @@ class FirmwareFleet:
             step(law, robots, count, motor, body, records_in,
                  math.floor(now_s * ticks_per_s + 0.5) & 0xFFFFFFFF, forces_out)
 
-        drive.keep_alive = (body, records, forces)  # the C pointers borrow these
+        # The C pointers borrow these (a function attribute: type: ignore).
+        drive.keep_alive = (body, records, forces)  # type: ignore[attr-defined]
         return drive
 
     # --- inspection (tests, plots) -----------------------------------------------------------

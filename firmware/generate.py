@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,7 +45,7 @@ def _float(value: float) -> str:
 
 def render(params: RobotParameters) -> str:
     """The C source of the built-in configuration for robot ``params``."""
-    values = config_values(params)
+    values: dict[str, Any] = config_values(params)  # numbers, and tuples for ARRAY_FIELDS
     table = duty_table(params)
     duty = table_as_float32(table)
     lines = [

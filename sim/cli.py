@@ -95,6 +95,7 @@ def build_simulator(args: argparse.Namespace):
     """The :class:`Simulator` the options describe."""
     from framework.world.units import MM_PER_M
     from sim.radio import RadioConfig
+    from sim.referee import RefereeConfig
     from sim.simulator import SimConfig, Simulator
     from sim.vision import VisionConfig
 
@@ -103,7 +104,7 @@ def build_simulator(args: argparse.Namespace):
         vision=VisionConfig(position_sigma_m=args.vision_noise / MM_PER_M,
                             ball_miss_probability=args.ball_miss),
         radio=RadioConfig(bit_error_rate=args.radio_ber, loss_rate=args.radio_loss),
-        **({} if args.auto_referee else {"referee": None}))
+        referee=RefereeConfig() if args.auto_referee else None)
     return Simulator(config, seed=args.seed, log=args.log)
 
 

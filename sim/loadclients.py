@@ -16,6 +16,7 @@ from __future__ import annotations
 import selectors
 import socket
 import sys
+from typing import cast
 
 from framework.process import run_as_batch_work
 from framework.world.state import Team
@@ -39,7 +40,7 @@ def main(argv: list[str] | None = None) -> int:
         selector.register(sock, selectors.EVENT_READ)
     while True:
         for key, _ in selector.select():
-            sock = key.fileobj
+            sock = cast(socket.socket, key.fileobj)
             while True:
                 try:
                     data = sock.recv(65535)

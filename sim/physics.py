@@ -885,13 +885,13 @@ class PhysicsWorld:
         radius = self._hull_radius
         near = self._nearest_on_hull(ax, ay, angle_a, bx, by)  # b as a circle against a's hull
         normal = None if near is None else self._arc_normal(*near, bx, by, angle_b)
-        if normal is not None:  # from a to b
+        if near is not None and normal is not None:  # from a to b
             nx, ny = normal
             self._set_contact(arbiter, nx, ny, *near, bx - radius * nx, by - radius * ny)
             return
         near = self._nearest_on_hull(bx, by, angle_b, ax, ay)  # a as a circle against b's hull
         normal = None if near is None else self._arc_normal(*near, ax, ay, angle_a)
-        if normal is not None:  # from b to a
+        if near is not None and normal is not None:  # from b to a
             ux, uy = normal
             self._set_contact(arbiter, -ux, -uy, ax - radius * ux, ay - radius * uy, *near)
 

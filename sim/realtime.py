@@ -97,7 +97,7 @@ class RealtimeSimulator:
         self._radio.close()
 
     def _radio_packets(self) -> list:
-        packets = []
+        packets: list = []
         while True:
             try:
                 data = self._radio.recv(64)

@@ -319,13 +319,20 @@ class Restart:
     label: str
 
     @property
+    def taker(self) -> Team:
+        """The team taking the restart (every kind but a force start has one)."""
+        if self.team is None:
+            raise ValueError(f"the {self.label} is a force start: no team takes it")
+        return self.team
+
+    @property
     def command(self) -> str:
         """The game-controller command that starts this restart."""
         if self.kind is RestartKind.FORCE:
             return "FORCE_START"
         prefix = {RestartKind.KICKOFF: "PREPARE_KICKOFF", RestartKind.PENALTY: "PREPARE_PENALTY",
                   RestartKind.DIRECT: "DIRECT_FREE", RestartKind.INDIRECT: "INDIRECT_FREE"}
-        return f"{prefix[self.kind]}_{self.team.name}"
+        return f"{prefix[self.kind]}_{self.taker.name}"
 
 
 # ------------------------------------------------------------------------ defense-area geometry
@@ -741,10 +748,10 @@ class AutoReferee:
             self._take_restart(Restart(RestartKind.PENALTY, team, spot, "penalty kick"), ball,
                                human=True)
         else:  # DIRECT_FREE_* / INDIRECT_FREE_*
-            kind = RestartKind.DIRECT if name.startswith("DIRECT") else RestartKind.INDIRECT
+            free = RestartKind.DIRECT if name.startswith("DIRECT") else RestartKind.INDIRECT
             spot = self.placement.free_kick(here if here is not None else (0.0, 0.0),
                                             self.defends_positive(team))
-            self._take_restart(Restart(kind, team, spot, "free kick"), ball, human=True)
+            self._take_restart(Restart(free, team, spot, "free kick"), ball, human=True)
 
     # --- the state machine --------------------------------------------------------------------
 
@@ -791,7 +798,7 @@ class AutoReferee:
             kind = EventKind.KICK_OFF if restart.kind is RestartKind.KICKOFF else \
                 EventKind.PENALTY_KICK
             self._issue(restart.command, kind, restart.team, None,
-                        f"{by}{restart.label} {restart.team.value}", restart.position_m,
+                        f"{by}{restart.label} {restart.taker.value}", restart.position_m,
                         human=human)
             return
         if restart.kind is RestartKind.FORCE:
@@ -805,7 +812,7 @@ class AutoReferee:
         self._enter_ready(ball, indirect=restart.kind is RestartKind.INDIRECT)
         direct = "direct" if restart.kind is RestartKind.DIRECT else "indirect"
         self._issue(restart.command, EventKind.FREE_KICK, restart.team, None,
-                    f"{by}{restart.label} ({direct} free kick) {restart.team.value} at "
+                    f"{by}{restart.label} ({direct} free kick) {restart.taker.value} at "
                     f"{_format_point(restart.position_m)}", restart.position_m, human=human)
 
     def _normal_start(self, ball: Point | None, human: bool = False) -> None:
@@ -891,10 +898,11 @@ class AutoReferee:
         offenders = self._out_of_position(view, ball)
         if offenders and elapsed < self.config.prepare_timeout_s:
             return
+        label = self._restart.label if self._restart is not None else "restart"
         for robot, why in offenders:
             self._report_once(EventKind.RESTART_POSITION_VIOLATION, robot,
                               f"{_robot_name((robot.team, robot.robot_id))} {why} when the "
-                              f"{self._restart.label} was started")
+                              f"{label} was started")
         self._normal_start(ball)
 
     def _out_of_position(self, view: RefereeView,
@@ -915,7 +923,7 @@ class AutoReferee:
             return offenders
         # Penalty kick (Law 14): everyone but the kicker and the defending goalkeeper behind
         # the line 400 mm behind the penalty mark.
-        defenders = restart.team.other
+        defenders = restart.taker.other
         defended_positive = self.defends_positive(defenders)
         attackers = [robot for robot in view.robots if robot.team is restart.team]
         kicker = min(attackers, default=None,
@@ -932,7 +940,7 @@ class AutoReferee:
     def _check_ready(self, view: RefereeView, ball: Point | None) -> None:
         restart = self._restart
         if restart is not None and restart.kind is not RestartKind.PENALTY:
-            self._check_stop_distance(view, ball, restart.team.other)
+            self._check_stop_distance(view, ball, restart.taker.other)
         if ball is not None and self._kick_spot is not None and math.hypot(
                 ball[0] - self._kick_spot[0],
                 ball[1] - self._kick_spot[1]) > self.config.in_play_distance_m:

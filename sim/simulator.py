@@ -28,7 +28,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
-from typing import Protocol
+from typing import Protocol, cast
 
 import numpy as np
 
@@ -75,6 +75,12 @@ class RobotController(Protocol):
     def reset(self, robots: np.ndarray | None = None) -> None: ...
 
 
+class _PacketController(Protocol):
+    """The C firmware's binding also takes the radio packets' bytes, decoding them itself."""
+
+    def receive_packets(self, robots: Sequence[int], packet: bytes, now_s: float) -> int: ...
+
+
 def numpy_controller(params: RobotParameters, n_robots: int, teams: Sequence[Team],
                      numbers: Sequence[int]) -> RobotController:
     """The numpy reference model of the control law (:class:`sim.control.ControlLaw`)."""
@@ -89,7 +95,7 @@ def firmware_controller(params: RobotParameters, n_robots: int, teams: Sequence[
         RuntimeError: if the compiled firmware binding is not available.
     """
     try:
-        from firmware.binding import FirmwareFleet  # type: ignore[import-not-found]
+        from firmware.binding import FirmwareFleet
     except ImportError as error:
         raise RuntimeError("the C firmware binding is not built; reinstall with "
                            "'make .venv/.installed' or use controller='numpy'") from error
@@ -344,9 +350,11 @@ class Simulator:
                 team_indices.append(index)
                 commands.append(command)
                 self._actuate(index, command)
-            if self._takes_packets and team_indices:
+            packet = self.radio.last_bytes
+            if self._takes_packets and team_indices and packet is not None:
                 # The firmware decodes the bytes itself, errors and all.
-                self.controller.receive_packets(team_indices, self.radio.last_bytes, now)
+                fleet = cast(_PacketController, self.controller)  # see _takes_packets
+                fleet.receive_packets(team_indices, packet, now)
             indices += team_indices
         self.stats.commands_taken += len(indices)
         if indices and not self._takes_packets:

@@ -37,11 +37,11 @@ says which goal is ours.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 from framework.student import FieldGeometry, field_by_name
-from solutions.inputs import require_point, require_points
+from solutions.inputs import as_point, require_point, require_points
 from solutions.paper_parameters import DangerParameters, danger_parameters
 
 Point = tuple[float, float]
@@ -193,7 +193,7 @@ def direct_lines(ball: Point, goalkeeper: Point | None, field: FieldGeometry | N
         distance = max(math.dist(ball, goal_point), 1e-3)
         value = 0.0 if covered else p.direct_weight / distance
         # END SOLUTION
-        lines.append(ShootLine(DIRECT, tuple(ball), i, goal_point, None, reach, covered, value))
+        lines.append(ShootLine(DIRECT, as_point(ball), i, goal_point, None, reach, covered, value))
     return tuple(lines)
 
 
@@ -234,14 +234,14 @@ def indirect_lines(ball: Point, goalkeeper: Point | None, opponents: Sequence[Po
             distance = max(math.dist(opponent, goal_point), 1e-3)
             value = 0.0 if covered else p.indirect_weight / distance
             # END SOLUTION
-            lines.append(ShootLine(INDIRECT, tuple(opponent), i, goal_point, n, reach, covered,
+            lines.append(ShootLine(INDIRECT, as_point(opponent), i, goal_point, n, reach, covered,
                                    value))
         result[n] = tuple(lines)
     return result
 
 
 def select_values(direct: Sequence[ShootLine],
-                  indirect: dict[int, Sequence[ShootLine]]) -> tuple[ShootLine, ...]:
+                  indirect: Mapping[int, Sequence[ShootLine]]) -> tuple[ShootLine, ...]:
     """The selected values gamma_k of the paper: max and min of alpha_i, median beta_i,n per n.
 
     The minimum of alpha is taken over the lines the goalkeeper does not cover (a covered line,

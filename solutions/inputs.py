@@ -5,7 +5,7 @@ nonsense path or angle."""
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Any
 
 Point = tuple[float, float]
@@ -30,6 +30,13 @@ def require_point(name: str, value: Any) -> Point:
     if not (math.isfinite(point[0]) and math.isfinite(point[1])):
         raise ValueError(f"{name} must be finite, got {value!r}: is the object tracked?")
     return point
+
+
+def as_point(value: Iterable[float]) -> Point:
+    """``value``, any two numbers (a tuple, a list, a Vec2), as an ``(x, y)`` tuple, unchecked:
+    :func:`require_point` checks."""
+    x, y = value
+    return x, y
 
 
 def require_points(name: str, values: Sequence[Any]) -> tuple[Point, ...]:

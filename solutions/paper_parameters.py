@@ -12,13 +12,16 @@ import tomllib
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 from framework.student import field_by_name, robot_by_name
 
 PARAMETERS_FILE = Path(__file__).with_name("paper_parameters.toml")
 
-T = TypeVar("T")
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+T = TypeVar("T", bound="DataclassInstance")
 
 
 @dataclass(frozen=True)
@@ -161,7 +164,7 @@ def load_parameters(path: Path = PARAMETERS_FILE) -> dict[str, Any]:
     missing = sorted(_TABLES.keys() - data.keys())
     if missing:
         raise ValueError(f"{path}: missing tables {missing}")
-    result = {}
+    result: dict[str, Any] = {}
     for name, cls in _TABLES.items():
         where = f"{path} [{name}]"
         if not isinstance(data[name], dict):

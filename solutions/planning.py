@@ -218,9 +218,10 @@ def first_obstacle(start: Point, end: Point, obstacles: Sequence[Obstacle],
                 continue
             t = 0.0
         else:
-            t = segment_entry(start, end, obstacle)
-            if t is None:
+            entry = segment_entry(start, end, obstacle)
+            if entry is None:
                 continue
+            t = entry
         if t < best_t:
             best_index, best_t = index, t
     return best_index

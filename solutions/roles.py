@@ -58,6 +58,7 @@ from solutions.skills import (
     Kick,
     ReflectiveKick,
     ball_coming_to,
+    ball_position,
     best_pass,
     best_shot,
     face_ball,
@@ -143,7 +144,7 @@ class _FieldRole(Role):
 
     def face(self, world: World) -> float:
         """The heading that faces the ball (rad)."""
-        return (world.ball.position - self.me(world).position).angle
+        return (ball_position(world) - self.me(world).position).angle
 
     def wait_at(self, world: World, spot: Vec2) -> Command:
         """Stand at ``spot`` facing the ball."""
@@ -169,13 +170,14 @@ class _FieldRole(Role):
         """
         # BEGIN SOLUTION
         # DEFAULT: return face_ball(world, self.number)
-        ball = world.ball.position
+        ball = ball_position(world)
         shot = best_shot(world)
         aim, power = Vec2(*shot.target), SHOT_POWER
         if shot.safety < SAFE_SHOT:
             mate = best_pass(world, self.number)
             if mate is not None and mate[1] > PASS_GAIN * max(shot.safety, 0.05):
                 receiver = world.our_robot(mate[0])
+                assert receiver is not None  # best_pass picks a teammate it sees
                 aim = receiver.position
                 power = power_for_speed(min(PASS_SPEED_MPS, 1.5 + aim.distance_to(ball)))
                 if is_lined_up(world, self.number, aim) and self.ready_to_announce(world):
@@ -194,7 +196,7 @@ class _FieldRole(Role):
         """False when the ball is in their defense area (or next to it) or is the goalkeeper's
         (in ours or within ``KEEPER_BALL_M`` of it, :func:`solutions.skills.goalkeepers_ball`):
         field players stay out."""
-        ball = world.ball.position
+        ball = ball_position(world)
         return not (in_their_defense_area(world, ball) or goalkeepers_ball(world))
 
 
@@ -242,14 +244,14 @@ class AttackerRole(_FieldRole):
             return received
         if not self.ball_is_playable(world):
             return self.wait_at(world, off_ball_spot(world, keep_away(
-                self.me(world).position, world.ball.position, 0.4)))
+                self.me(world).position, ball_position(world), 0.4)))
         return self.shoot_or_pass(world)
         # END SOLUTION
 
 
 def someone_else_at_ball(world: World, number: int) -> bool:
     """True if a robot other than ``number`` (either team) is within ``TOUCH_M`` of the ball."""
-    ball = world.ball.position
+    ball = ball_position(world)
     return any(r.position.distance_to(ball) <= TOUCH_M for r in world.their_robots) or any(
         r.position.distance_to(ball) <= TOUCH_M for r in world.our_robots if r.number != number)
 
@@ -257,7 +259,8 @@ def someone_else_at_ball(world: World, number: int) -> bool:
 def stand_off(world: World, number: int) -> Command:
     """Keep 0.35 m from the ball, facing it (a robot that must not touch it now)."""
     me = world.our_robot(number)
-    ball = world.ball.position
+    assert me is not None  # a role runs only while its robot is seen
+    ball = ball_position(world)
     return go_to(world, number, GoTo(keep_away(me.position, ball, 0.35),
                                      (ball - me.position).angle, avoid_ball_m=0.3))
 
@@ -288,7 +291,7 @@ class BallGetterRole(_FieldRole):
         # BEGIN SOLUTION
         if not self.ball_is_playable(world):
             return self.wait_at(world, off_ball_spot(world, keep_away(
-                self.home(world), world.ball.position, 0.4)))
+                self.home(world), ball_position(world), 0.4)))
         # END SOLUTION
         # The kicker of our free kick may become BG when an opponent comes near; it has no
         # memory of the kick (that lives in the AT1 object), so: hands off for a moment.
@@ -327,7 +330,7 @@ class SupportRole(_FieldRole):
         if received is not None:
             return received
         me = self.me(world)
-        if me.position.distance_to(world.ball.position) < 0.3 and self.ball_is_playable(world):
+        if me.position.distance_to(ball_position(world)) < 0.3 and self.ball_is_playable(world):
             return self.shoot_or_pass(world)
         return self.wait_at(world, self.home(world))
         # END SOLUTION
@@ -396,7 +399,7 @@ class PassWaiterRole(_FieldRole):
         if received is not None:
             return received
         me = self.me(world)
-        ball = world.ball.position
+        ball = ball_position(world)
         for message in world.passes:   # a teammate told us where to wait
             if message.receiver == self.number:
                 return self.wait_at(world, message.wait_at)
@@ -436,7 +439,7 @@ class GoalDefenderRole(_FieldRole):
         opponents = [tuple(r.position) for r in world.their_robots]
         placements = place_defenders(
             tuple(ball), tuple(keeper.position) if keeper is not None else None, opponents,
-            [tuple(world.our_robot(n).position) for n in numbers],
+            [tuple(mate.position) for mate in map(world.our_robot, numbers) if mate is not None],
             owner_of_ball(tuple(ball), opponents), world.field, our_goal_positive=False)
         mine = numbers.index(self.number)
         for placement in placements:
@@ -454,7 +457,7 @@ class GoalDefenderRole(_FieldRole):
         # BEGIN SOLUTION
         # DEFAULT: return face_ball(world, self.number)
         me = self.me(world)
-        ball = world.ball.position
+        ball = ball_position(world)
         if (me.position.distance_to(ball) < 0.4 and ball.x > me.position.x - 0.05
                 and self.ball_is_playable(world)):
             aim = Vec2(*best_shot(world).target)

@@ -30,7 +30,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from framework.student import FieldGeometry, field_by_name
-from solutions.inputs import require_point, require_points
+from solutions.inputs import as_point, require_point, require_points
 
 Point = tuple[float, float]
 
@@ -150,13 +150,13 @@ def best_course(start: Point, targets: Sequence[Point], obstacles: Sequence[Poin
         raise ValueError("best_course needs at least one target; pass your receivers or goal "
                          "points")
     # BEGIN SOLUTION
-    # DEFAULT: return CourseChoice(0, tuple(targets[0]), 0.0)
+    # DEFAULT: return CourseChoice(0, as_point(targets[0]), 0.0)
     best_index, best_value = 0, -1.0
     for index, target in enumerate(targets):
         value = value_of_safety(start, target, obstacles)
         if value > best_value:
             best_index, best_value = index, value
-    return CourseChoice(best_index, tuple(targets[best_index]), best_value)
+    return CourseChoice(best_index, as_point(targets[best_index]), best_value)
     # END SOLUTION
 
 
@@ -181,7 +181,7 @@ def best_reflective_course(start: Point, kick_points: Sequence[Point], end: Poin
         raise ValueError("best_reflective_course needs at least one kick point (a teammate)")
     values = [reflective_course_safety(start, r, end, obstacles) for r in kick_points]
     best = max(range(len(values)), key=lambda k: (values[k], -k))
-    return CourseChoice(best, tuple(kick_points[best]), values[best])
+    return CourseChoice(best, as_point(kick_points[best]), values[best])
 
 
 def goal_posts(field: FieldGeometry | None = None,

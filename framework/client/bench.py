@@ -72,7 +72,7 @@ def bench_client(spec: TeamSpec, frames: int = 3000, color: Team = Team.BLUE) ->
                 for say in says:
                     say.encode()
                 durations.append(time.perf_counter() - started)
-            else:
+            elif isinstance(message, msg.Hear):
                 brain.on_hear(message)
     durations.sort()
     median = statistics.median(durations)

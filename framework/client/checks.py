@@ -19,6 +19,7 @@ import math
 import statistics
 import time
 import traceback
+from collections.abc import Callable
 from dataclasses import dataclass, field, is_dataclass
 
 import numpy as np
@@ -128,7 +129,7 @@ def _describe_exception(error: BaseException) -> str:
     return f"{type(error).__name__}: {error}{where}"
 
 
-def _signature_problem(function, expected: int, what: str) -> str | None:
+def _signature_problem(function: Callable[..., object], expected: int, what: str) -> str | None:
     try:
         signature = inspect.signature(function)
     except (TypeError, ValueError):
@@ -145,7 +146,8 @@ def _snapshot(value: object) -> object:
     return copy.deepcopy(value)
 
 
-def check_task(task, params: object = None, number: int = 1, worlds: list[World] | None = None,
+def check_task(task: Callable[..., object], params: object = None, number: int = 1,
+               worlds: list[World] | None = None,
                budget_s: float | None = DEFAULT_BUDGET_S) -> CheckReport:
     """Check a task function against the task contract.
 
@@ -205,7 +207,8 @@ def check_task(task, params: object = None, number: int = 1, worlds: list[World]
     return report
 
 
-def check_role(role_class, number: int = 1, seed: int = 0, worlds: list[World] | None = None,
+def check_role(role_class: type[Role], number: int = 1, seed: int = 0,
+               worlds: list[World] | None = None,
                budget_s: float | None = DEFAULT_BUDGET_S) -> CheckReport:
     """Check a role class against the role contract.
 

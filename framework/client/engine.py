@@ -333,8 +333,8 @@ class RobotBrain:
             self._events.clear()
             return STOP_COM, []
         says: list[msg.Say] = []
-        self._update_role(world)
-        role = self._role_object(self.role, world)
+        symbol = self._update_role(world)
+        role = self._role_object(symbol, world)
         if role is None:
             self._events.clear()
             return STOP_COM, says
@@ -342,20 +342,21 @@ class RobotBrain:
         if info.state is GameState.HALT:
             self.stats["stopped.halt"] += 1
             return STOP_COM, self._collect_says(role)
-        command = self._safe_tick(role, world)
+        command = self._safe_tick(role, symbol, world)
         says.extend(self._collect_says(role))
-        announced = (self.role, info.state)
+        announced = (symbol, info.state)
         if announced != self._last_announced:  # tell the teammates when the role changes
             self._last_announced = announced
-            role_id = encode_role_id(self.role, info.state, self.conditions, self.table)
+            role_id = encode_role_id(symbol, info.state, self.conditions, self.table)
             says.append(msg.Say(msg.Role(self.number, role_id)))
         return command_to_com(command, me.heading_rad), says
 
     # --- the role layer -----------------------------------------------------------------------
 
-    def _update_role(self, world: World) -> None:
+    def _update_role(self, world: World) -> str:
+        """The role for this frame (``self.role``), assigned again unless the ball is hidden."""
         if world.ball is None and self.role is not None:
-            return  # keep the role while the ball is hidden
+            return self.role  # keep the role while the ball is hidden
         ball_position = world.ball.position if world.ball is not None else world.our_goal
         ours = {robot.number: robot.position for robot in world.our_robots}
         symbol, self.conditions, memory = assign_role_with_memory(
@@ -373,6 +374,7 @@ class RobotBrain:
             if role is not None:
                 self._call_hook(role, "on_enter", world)
             self.stats["role.changes"] += 1
+        return symbol
 
     def _role_object(self, symbol: str, world: World) -> Role | None:
         role = self.roles.get(symbol)
@@ -445,7 +447,8 @@ class RobotBrain:
 
     def _over(self, role: Role, what: str) -> None:
         self.stats["role.over-budget"] += 1
-        self._report(role, what, None, f"used more than its {self.tick_budget_s * 1e3:.0f} ms "
+        budget_s = self.tick_budget_s or 0.0  # only a budget can be exceeded
+        self._report(role, what, None, f"used more than its {budget_s * 1e3:.0f} ms "
                                        f"of CPU time for one frame", "timeout")
 
     def _call_hook(self, role: Role, hook: str, *args) -> None:
@@ -460,8 +463,7 @@ class RobotBrain:
         else:
             self._swallowed_violation(role, hook)
 
-    def _safe_tick(self, role: Role, world: World) -> Command:
-        symbol = self.role
+    def _safe_tick(self, role: Role, symbol: str, world: World) -> Command:
         frame = self.stats["frames"]
         if frame < self._resting_until.get(symbol, 0):
             self.stats["stopped.resting"] += 1
@@ -504,7 +506,7 @@ class RobotBrain:
                 self._call_hook(role, "on_pass", value, world)
 
     def _collect_says(self, role: Role) -> list[msg.Say]:
-        says = []
+        says: list[msg.Say] = []
         try:
             outbox = role.take_outbox()
         except Exception as error:  # a role that broke its own outbox

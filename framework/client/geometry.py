@@ -8,7 +8,9 @@ frame" here is the student's frame of :mod:`framework.client.world` (we always a
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass
+from typing import Any
 
 from framework.world.units import wrap_angle
 
@@ -52,7 +54,9 @@ class Vec2:
     def __abs__(self) -> float:
         return math.hypot(self.x, self.y)
 
-    def __iter__(self):
+    def __iter__(self) -> Iterator[Any]:
+        # Any, not float: a type checker cannot count an iterator's items; with Any it takes
+        # ``tuple(v)`` for the point it is, tuple[float, float].
         yield self.x
         yield self.y
 
@@ -98,8 +102,10 @@ class Vec2:
         return Vec2(length * math.cos(angle_rad), length * math.sin(angle_rad))
 
 
-_set_x = Vec2.x.__set__  # the slots' own setters, which the frozen __setattr__ does not guard
-_set_y = Vec2.y.__set__
+# The slots' own setters, which the frozen __setattr__ does not guard (read from the class's
+# __dict__: to a type checker Vec2.x is the float default).
+_set_x: Callable[[Vec2, float], None] = Vec2.__dict__["x"].__set__
+_set_y: Callable[[Vec2, float], None] = Vec2.__dict__["y"].__set__
 
 
 def angle_difference(target_rad: float, current_rad: float) -> float:

@@ -195,6 +195,15 @@ def _fail(path: Path, where: str, reason: str) -> ValueError:
     return ValueError(f"{path}: {where}: {reason}")
 
 
+def _three_margins(values: list[float] | tuple[float, ...]) -> tuple[float, float, float]:
+    """``class_margins_m``: one margin for each of possessed_m, near_m and middle_m."""
+    margins = tuple(float(v) for v in values)
+    if len(margins) != 3:
+        raise ValueError(f"class_margins_m must list 3 margins (at possessed_m, near_m and "
+                         f"middle_m), found {list(values)!r}")
+    return margins[0], margins[1], margins[2]
+
+
 def load_role_table(path: Path = TABLE_FILE) -> RoleTable:
     """Read and check a role table file laid out like ``framework/client/role_table.toml``.
 
@@ -220,8 +229,7 @@ def load_role_table(path: Path = TABLE_FILE) -> RoleTable:
             area_ends=tuple(float(v) for v in conditions.pop("area_ends")),
             # the hysteresis margins are optional: a table without them has none
             rank_margin_m=float(conditions.pop("rank_margin_m", 0.0)),
-            class_margins_m=tuple(float(v) for v in conditions.pop("class_margins_m",
-                                                                    (0.0, 0.0, 0.0))),
+            class_margins_m=_three_margins(conditions.pop("class_margins_m", (0.0, 0.0, 0.0))),
             area_margin_m=float(conditions.pop("area_margin_m", 0.0)))
     except KeyError as error:
         raise _fail(path, "[conditions]", f"lacks {error.args[0]}") from None
@@ -260,10 +268,10 @@ def load_role_table(path: Path = TABLE_FILE) -> RoleTable:
                 raise _fail(path, where, f"{relation.value} must list {len(AREAS)} role "
                                          f"symbols (areas 0-5), found {values!r}")
             for area, value in zip(AREAS, values):
-                key = (rank, relation, distance, area)
-                if key in cells:
+                cell = (rank, relation, distance, area)
+                if cell in cells:
                     raise _fail(path, where, f"rank {rank} {distance.value} is given twice")
-                cells[key] = symbol(value, f"{where} {relation.value}[{area}]")
+                cells[cell] = symbol(value, f"{where} {relation.value}[{area}]")
     ranks = {key[0] for key in cells}
     expected = len(ranks) * len(Relation) * len(Distance) * len(AREAS)
     if ranks != set(range(len(ranks))) or len(cells) != expected:

@@ -85,6 +85,7 @@ def _import_package(folder: Path) -> str:
         return package
     spec = importlib.util.spec_from_file_location(package, init,
                                                   submodule_search_locations=[str(folder)])
+    assert spec is not None and spec.loader is not None  # a .py file has a source loader
     module = importlib.util.module_from_spec(spec)
     sys.modules[package] = module
     try:

@@ -291,17 +291,18 @@ class WorldModel:
         if see.ball is not None:
             b = see.ball
             x, y = s * b.x_mm / MM_PER_M, s * b.y_mm / MM_PER_M
-            if b.vx_mmps is not None:
+            if b.vx_mmps is not None and b.vy_mmps is not None:  # version 2: both or neither
                 vx, vy = s * b.vx_mmps / MM_PER_M, s * b.vy_mmps / MM_PER_M
             else:
                 vx, vy, _ = self._estimate("ball", time_s, x, y, 0.0)
             ball = Ball(Vec2(x, y), Vec2(vx, vy))
-        our, their = [], []
+        our: list[Robot] = []
+        their: list[Robot] = []
         turn = math.pi if s < 0 else 0.0
         for r in see.robots:
             x, y = s * r.x_mm / MM_PER_M, s * r.y_mm / MM_PER_M
             heading = wrap_angle(math.radians(r.dir_deg) + turn)
-            if r.vx_mmps is not None:
+            if r.vx_mmps is not None and r.vy_mmps is not None and r.omega_degps is not None:
                 vx, vy = s * r.vx_mmps / MM_PER_M, s * r.vy_mmps / MM_PER_M
                 omega = math.radians(r.omega_degps)
             else:

@@ -205,9 +205,10 @@ class _Defaults:
                 if len(items) == 2 and isinstance(items[1], ast.Constant) and items[1].value is ...:
                     return "()"
                 values = [self.value(item, depth + 1) for item in items]
-                if any(value is None for value in values):
+                known = [value for value in values if value is not None]
+                if len(known) < len(values):
                     return None
-                return "(" + ", ".join(values) + ("," if len(values) == 1 else "") + ")"
+                return "(" + ", ".join(known) + ("," if len(known) == 1 else "") + ")"
             return KNOWN_DEFAULTS.get(name)
         if name in self.aliases:
             return self.value(self.aliases[name], depth + 1)
@@ -229,7 +230,9 @@ def unbound_after(function: ast.FunctionDef | ast.AsyncFunctionDef, region: Regi
     """Names the region binds that the function reads after it and binds nowhere else."""
     def bound(node: ast.AST) -> bool:
         return isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store)
-    inside, outside, read_after = set(), set(), set()
+    inside: set[str] = set()
+    outside: set[str] = set()
+    read_after: set[str] = set()
     arguments = function.args
     for arg in arguments.posonlyargs + arguments.args + arguments.kwonlyargs + [
             arguments.vararg, arguments.kwarg]:
@@ -381,8 +384,8 @@ def generate(solutions: Path = SOLUTIONS_DIR, out: Path = EXERCISES_DIR,
     if out.exists():
         shutil.rmtree(out)
     written = []
-    for relative, text in sorted(generated.items()):
-        target = out / relative
+    for name, text in sorted(generated.items()):
+        target = out / name
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_text(text, encoding="utf-8")
         written.append(target)

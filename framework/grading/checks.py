@@ -175,6 +175,7 @@ class Exercise:
         if not path.is_file():
             return []
         spec = importlib.util.spec_from_file_location(f"kickoff_hidden_{self.name}", path)
+        assert spec is not None and spec.loader is not None  # a .py file has a source loader
         module = importlib.util.module_from_spec(spec)
         spec.loader.exec_module(module)
         return [Check(c.check_id, c.title, c.points, c.run, hidden=True) for c in module.CHECKS]

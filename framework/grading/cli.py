@@ -75,8 +75,8 @@ def run_grade(args: argparse.Namespace) -> int:
         print(f"note: {note}")
     print(f"graded {summary['graded']}, already done {summary['skipped']}, "
           f"infrastructure errors {len(summary['infrastructure'])}; see {args.out}/grades.csv")
-    for student, error in sorted(summary["infrastructure"].items()):
-        print(f"NOT GRADED (infrastructure, not the student's fault) {student}: {error}",
+    for student, reason in sorted(summary["infrastructure"].items()):
+        print(f"NOT GRADED (infrastructure, not the student's fault) {student}: {reason}",
               file=sys.stderr)
     return 1 if summary["infrastructure"] else 0
 

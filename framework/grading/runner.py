@@ -229,7 +229,9 @@ class StudentSession:
                                      f"of a call{detail}")
 
     def _read(self, timeout_s: float, starting: bool = False) -> dict:
+        assert self._process is not None  # _start made it
         process = self._process.process
+        assert process.stdout is not None  # a pipe
         deadline = time.monotonic() + timeout_s
         with selectors.DefaultSelector() as selector:
             selector.register(process.stdout, selectors.EVENT_READ)
@@ -271,8 +273,11 @@ class StudentSession:
 
     def _request(self, message: dict, timeout_s: float, name: str | None) -> dict:
         try:
-            self._process.process.stdin.write((json.dumps(message) + "\n").encode())
-            self._process.process.stdin.flush()
+            assert self._process is not None  # _start made it
+            stdin = self._process.process.stdin
+            assert stdin is not None  # a pipe
+            stdin.write((json.dumps(message) + "\n").encode())
+            stdin.flush()
         except (BrokenPipeError, OSError):
             fault = self._death_reason()
             self.last_fatal_label = fault.label

@@ -195,6 +195,7 @@ def run_move_to(ctx, scenario: MoveToScenario, budget_s: float = TICK_BUDGET_S) 
         faults_in_a_row = 0
         for tick in range(ticks + 1):
             robot = sim.world().robot(Team.BLUE, 0)
+            assert robot is not None  # placed above; the simulator never removes a robot
             here = (robot.x_m, robot.y_m)
             run.trajectory.append(here)
             for index, centre in enumerate(scenario.obstacles):

@@ -38,7 +38,7 @@ import subprocess
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, cast
 
 from framework.grading import sandbox
 from framework.world.state import Team
@@ -181,7 +181,7 @@ def _launch(args: argparse.Namespace) -> int:
         while process.poll() is None:
             for key, _ in selector.select(0.5):
                 try:
-                    data = key.fileobj.recv(MAX_DATAGRAM)
+                    data = cast(socket.socket, key.fileobj).recv(MAX_DATAGRAM)
                 except OSError:
                     continue
                 if key.fileobj is outside:

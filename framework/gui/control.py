@@ -37,7 +37,7 @@ class ControlError(ValueError):
 
 def _real(value, name: str, low: float, high: float) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or \
-            not math.isfinite(value) or not low <= value <= high:
+            not math.isfinite(value) or not low <= float(value) <= high:
         raise ControlError(f"manual command: {name} must be a number from {low:g} to {high:g}, "
                            f"got {value!r}")
     return float(value)

@@ -41,7 +41,7 @@ class MatchView:
         self._period = 1.0 / rate_hz
         self._last = -1.0
         self._started: float | None = None
-        self._log_key = None
+        self._log_key: object = None
 
     def start(self) -> str:
         """Start the GUI; returns its URL."""

@@ -100,8 +100,8 @@ class ReplayLog:
             compressed = handle.read(2) == b"\x1f\x8b"
         if not compressed:
             return path
-        handle, name = tempfile.mkstemp(prefix="kickoff-replay-", suffix=".log")
-        with os.fdopen(handle, "wb") as out, gzip.open(path, "rb") as source:
+        fd, name = tempfile.mkstemp(prefix="kickoff-replay-", suffix=".log")
+        with os.fdopen(fd, "wb") as out, gzip.open(path, "rb") as source:
             shutil.copyfileobj(source, out, 1 << 20)
         self._temporary = name
         return Path(name)
@@ -234,6 +234,7 @@ class ReplayLog:
 
     def _detection(self, position: int):
         offset, size = self._index.vision_records[position]
+        assert self._file is not None  # open until close()
         self._file.seek(offset)
         payload = self._file.read(size)
         try:

@@ -28,7 +28,7 @@ import os
 import tempfile
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Protocol
 
@@ -166,7 +166,7 @@ class PublishedFeed:
     sends the newest. Replacing a reference is atomic in Python, so no lock is needed.
     """
 
-    control = None
+    control: ManualControl | None = None
 
     def __init__(self, field: dict, source: str = "match") -> None:
         self.source = source
@@ -232,7 +232,7 @@ class GuiServer:
         allow_upload: let the page open log files from the browser's computer.
     """
 
-    def __init__(self, feed: Feed | None = None, replays: list[str | os.PathLike] = (),
+    def __init__(self, feed: Feed | None = None, replays: Sequence[str | os.PathLike] = (),
                  rate_hz: float = DEFAULT_RATE_HZ, allow_upload: bool = True) -> None:
         if not rate_hz > 0:
             raise ValueError(f"GUI rate must be > 0 frames a second, got {rate_hz!r}")
@@ -285,7 +285,9 @@ class GuiServer:
             await self._runner.cleanup()
             raise
         self.host = host
-        self.port = site._server.sockets[0].getsockname()[1]
+        server = site._server  # aiohttp's listening asyncio.Server, once started
+        assert isinstance(server, asyncio.Server)
+        self.port = server.sockets[0].getsockname()[1]
         self._ticker = asyncio.create_task(self._tick_loop())
         return self.port
 
@@ -336,6 +338,8 @@ class GuiServer:
         """Build, encode once and post the newest frame (and log) to every browser."""
         feed = self.feed
         self.ticks += 1
+        if feed is None:  # only replays: nothing live to send
+            return
         if feed.control is not None:
             feed.control.expire(time.monotonic())
         frame = feed.frame(time.monotonic())

@@ -221,8 +221,10 @@ class _Statistics:
     def _on_target(self, team: Team, ball) -> bool:
         """True if the ball, as it leaves the kicker, heads between the opponent's posts."""
         field_ = self.sim.field
-        goal_x = -field_.half_length_m if self.sim.referee.defends_positive(team) else \
-            field_.half_length_m
+        referee = self.sim.referee
+        defends_positive = (referee.defends_positive(team) if referee is not None
+                            else team is Team.YELLOW)  # the simulator's default sides
+        goal_x = -field_.half_length_m if defends_positive else field_.half_length_m
         if ball.vx_mps == 0.0 or (goal_x - ball.x_m) / ball.vx_mps <= 0.0:
             return False
         y_at_goal = ball.y_m + ball.vy_mps * (goal_x - ball.x_m) / ball.vx_mps
@@ -284,7 +286,7 @@ def _start_clients(config: MatchConfig, sim: Simulator, port: int,
             name = f"{color.value}-{number}"
             argv = config.client_command(team, color, number, port,
                                          _derive_seed(config.seed, team_index * 16 + number))
-            if config.record_clients:
+            if config.record_clients and out is not None:  # play_match checked there is one
                 argv = [*argv, "--record", str(out / "clients" / f"{name}.rec")]
             log = open(out / "clients" / f"{name}.log", "wb") if out is not None else \
                 subprocess.DEVNULL
@@ -296,7 +298,7 @@ def _start_clients(config: MatchConfig, sim: Simulator, port: int,
                     # sandbox, after tens of milliseconds of imports) inherits it.
                     run_as_batch_work(clients[name].pid)
             finally:
-                if out is not None:
+                if not isinstance(log, int):  # our file, not DEVNULL
                     log.close()
     return clients
 
@@ -394,11 +396,18 @@ def _play_realtime(config: MatchConfig, sim: Simulator, out: Path | None,
     runner = None
     clients: dict[str, subprocess.Popen] = {}
     try:
+        assert server.vision_sock is not None  # a vision URL was given
         vision = parse_udp_url(f"udp://127.0.0.1:{bound_port(server.vision_sock)}")
         referee = parse_udp_url(f"udp://127.0.0.1:{bound_port(server.referee_socks[0][0])}")
         runner = RealtimeSimulator(sim, vision, loopback, referee=referee)
-        runner.on_frame = stats.frame if observer is None else \
-            (lambda step: (stats.frame(step), observer(sim, core, step)))
+        if observer is None:
+            runner.on_frame = stats.frame
+        else:
+            def on_frame(step: FrameOutput, observer: Callable = observer) -> None:
+                stats.frame(step)
+                observer(sim, core, step)
+
+            runner.on_frame = on_frame
         sink = UdpSink("127.0.0.1", runner.radio_port)
         server.radio = {Team.BLUE: sink, Team.YELLOW: sink}
         clients = _start_clients(config, sim, server.client_port, out)

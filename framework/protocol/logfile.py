@@ -19,7 +19,7 @@ import os
 import struct
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import BinaryIO
+from typing import BinaryIO, cast
 
 from framework.protocol.errors import LogFileError
 
@@ -80,12 +80,12 @@ def _open(target: str | os.PathLike | BinaryIO, mode: str) -> tuple[BinaryIO, bo
         path = os.fspath(target)
         if mode == "wb":
             if path.endswith(".gz"):
-                return gzip.open(path, "wb"), True, path
+                return cast(BinaryIO, gzip.open(path, "wb")), True, path
             return open(path, "wb"), True, path
         handle = open(path, "rb")
         if handle.read(2) == _GZIP_MAGIC:
             handle.close()
-            return gzip.open(path, "rb"), True, path
+            return cast(BinaryIO, gzip.open(path, "rb")), True, path
         handle.seek(0)
         return handle, True, path
     return target, False, str(getattr(target, "name", ""))

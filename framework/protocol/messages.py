@@ -14,8 +14,9 @@ from __future__ import annotations
 
 import math
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
-from typing import ClassVar
+from typing import TYPE_CHECKING, ClassVar, TypeVar
 
 from framework.protocol.errors import MessageError, SexpError
 from framework.protocol.sexp import (
@@ -32,6 +33,9 @@ from framework.protocol.sexp import (
 )
 from framework.world.robot import robot_by_name
 from framework.world.state import Team
+
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
 
 PROTOCOL_VERSIONS = (1, 2)
 MAX_ROBOT_NUMBER = 11
@@ -119,7 +123,7 @@ def _show(node: Node) -> str:
     return f'"{node.text}"' if node.quoted else repr(node.text)
 
 
-def _check_finite(message: object) -> None:
+def _check_finite(message: DataclassInstance) -> None:
     for item in fields(message):
         value = getattr(message, item.name)
         if isinstance(value, float) and not math.isfinite(value):
@@ -343,15 +347,16 @@ class RefereeState(Message):
 
 
 InnerMessage = Pass | Role | RefereeBox | RefereeState
-INNER_MESSAGES: dict[str, type] = {cls.HEAD: cls for cls in (Pass, Role, RefereeBox, RefereeState)}
+INNER_MESSAGES: dict[str, type[InnerMessage]] = {
+    cls.HEAD: cls for cls in (Pass, Role, RefereeBox, RefereeState)}
 SAYABLE = (Pass, Role)
 """What a client may put in ``(say ...)``: the seed allows pass and role messages."""
 
 
-def _inner(node: Node, allowed: tuple[type, ...], where: str) -> InnerMessage:
+def _inner(node: Node, allowed: tuple[type[InnerMessage], ...], where: str) -> InnerMessage:
     inner = _list(node, f"the message inside ({where} ...)")
     head = inner.head
-    cls = INNER_MESSAGES.get(head)
+    cls = INNER_MESSAGES.get(head or "")
     if cls is None or cls not in allowed:
         names = " or ".join(f"({c.HEAD} ...)" for c in allowed)
         raise _fail(inner, f"({where} ...) carries {names}, found ({head or '?'} ...)")
@@ -433,6 +438,8 @@ class Init(Message):
             missing.append("(global2)")
         if missing:
             raise _fail(node, f"(init ...) lacks {', '.join(missing)}; the form is {cls.FORM}")
+        assert version is not None and number is not None and team is not None  # not missing
+        assert name is not None
         return cls(version=version, number=number, team=team, name=name)
 
 
@@ -550,7 +557,7 @@ class Com(Message):
 class Say(Message):
     """``(say (pass ...))`` or ``(say (role ...))``: a message for the client's teammates."""
 
-    message: InnerMessage
+    message: Pass | Role
 
     HEAD: ClassVar[str] = "say"
     FORM: ClassVar[str] = "(say (pass ...)) or (say (role ...))"
@@ -565,7 +572,9 @@ class Say(Message):
     @classmethod
     def from_sexp(cls, node: SList) -> Say:
         _arity(node, 2, cls.FORM)
-        return cls(_inner(node[1], SAYABLE, "say"))
+        message = _inner(node[1], SAYABLE, "say")
+        assert isinstance(message, SAYABLE)  # what _inner allowed
+        return cls(message)
 
 
 DRAW_SHAPES: dict[str, int] = {"line": 4, "circle": 3, "point": 2, "text": 3}
@@ -626,7 +635,7 @@ class Draw(Message):
         if len(body) > MAX_DRAW_SHAPES:
             raise _fail(node, f"(draw ...) holds at most {MAX_DRAW_SHAPES} shapes, found "
                               f"{len(body)}")
-        shapes = []
+        shapes: list[tuple[object, ...]] = []
         for item in body:
             shape = _list(item, "a shape of (draw ...)")
             kind = _word(shape[0], "the shape's name") if len(shape) else ""
@@ -653,7 +662,8 @@ FORM_SHAPES = "(line X1 Y1 X2 Y2), (circle X Y R), (point X Y), (text X Y \"word
 _DRAW_TEXT = re.compile(rf'[ !#-\[\]-~]{{1,{MAX_DRAW_TEXT}}}')
 
 ClientMessage = Init | Bye | Com | Say | Draw
-CLIENT_MESSAGES: dict[str, type] = {cls.HEAD: cls for cls in (Init, Bye, Com, Say, Draw)}
+CLIENT_MESSAGES: dict[str, type[ClientMessage]] = {
+    cls.HEAD: cls for cls in (Init, Bye, Com, Say, Draw)}
 
 
 # --- server -> client -----------------------------------------------------------------------------
@@ -726,7 +736,10 @@ _BALL_FIELDS = tuple(item.name for item in fields(SeenBall))
 _ROBOT_FIELDS = tuple(item.name for item in fields(SeenRobot))
 
 
-def _seen(cls: type, names: tuple[str, ...], values: list) -> object:
+_Seen = TypeVar("_Seen", "SeenBall", "SeenRobot")
+
+
+def _seen(cls: type[_Seen], names: tuple[str, ...], values: Sequence[object]) -> _Seen:
     """A SeenBall or SeenRobot from its leading field values (the rest None), made without
     the frozen dataclass's ``__init__`` (the fast ``see`` reader's one shortcut). It fills the
     instance's ``__dict__``, so those two classes must not use ``slots=True``."""
@@ -786,11 +799,11 @@ class See(Message):
         if len(data) > MAX_TEXT_LENGTH or _SEE_CANONICAL.fullmatch(data) is None:
             return None  # (the general reader refuses a datagram that long)
         head = _SEE_HEAD.match(data)  # None if the time is not a number, e.g. "(see - (RS 1))"
-        rs = int(head.group(2)) if head is not None else 256
-        if rs > 255:
+        if head is None or int(head.group(2)) > 255:
             return None
-        ball = None
-        robots = []
+        rs = int(head.group(2))
+        ball: SeenBall | None = None
+        robots: list[SeenRobot] = []
         # The patterns let only digits, signs, points and exponents through, and on those
         # characters float() accepts exactly what the general reader's number pattern does.
         try:
@@ -810,8 +823,8 @@ class See(Message):
                     robot_number = int(number)
                     if not 1 <= robot_number <= MAX_ROBOT_NUMBER or len(values) not in (3, 6):
                         return None
-                    values[:0] = (_TEAM_BY_BYTE[letter], robot_number)
-                    robots.append(_seen(SeenRobot, _ROBOT_FIELDS, values))
+                    robots.append(_seen(SeenRobot, _ROBOT_FIELDS,
+                                        [_TEAM_BY_BYTE[letter], robot_number, *values]))
         except ValueError:
             return None
         if not math.isfinite(time_s):
@@ -1010,16 +1023,17 @@ class Error(Message):
 
 
 ServerMessage = InitReply | See | Hear | Geometry | Error
-SERVER_MESSAGES: dict[str, type] = {cls.HEAD: cls
+SERVER_MESSAGES: dict[str, type[ServerMessage]] = {cls.HEAD: cls
                                     for cls in (InitReply, See, Hear, Geometry, Error)}
 VERSION_2_ONLY = (Geometry, Error, RefereeState)
 """Messages a version-1 client never receives."""
 
 
-def _decode(data: str | bytes | SList, table: dict[str, type], side: str):
+def _decode(data: str | bytes | SList,
+            table: Mapping[str, type[ClientMessage] | type[ServerMessage]], side: str):
     node = data if isinstance(data, SList) else parse(data)
     head = node.head
-    cls = table.get(head)
+    cls = table.get(head or "")
     if cls is None:
         known = ", ".join(f"({name} ...)" for name in table)
         found = f"({head} ...)" if head else "a list that does not start with a word"

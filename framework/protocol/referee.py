@@ -22,7 +22,7 @@ import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import ClassVar
+from typing import Any, ClassVar
 
 from google.protobuf import unknown_fields
 from google.protobuf.message import DecodeError
@@ -305,7 +305,8 @@ class RefereeState:
 _TEAM_OPTIONAL = ("foul_counter", "ball_placement_failures", "can_place_ball", "max_allowed_bots",
                   "bot_substitution_intent", "ball_placement_failures_reached",
                   "bot_substitution_allowed", "bot_substitutions_left")
-_REQUIRED_ENUMS = {"stage": (2, pb.Referee.Stage), "command": (4, pb.Referee.Command)}
+_REQUIRED_ENUMS: dict[str, tuple[int, Any]] = {"stage": (2, pb.Referee.Stage),
+                                                 "command": (4, pb.Referee.Command)}
 
 
 def _text(value: str | bytes) -> str:
@@ -466,7 +467,8 @@ def _us(seconds: float) -> int:
     return round(seconds * US_PER_S)
 
 
-def _enum_value(enum, name: str, field: str) -> int:
+def _enum_value(enum, name: str, field: str) -> Any:
+    """The number of enum value ``name`` (Any: the generated stubs give each enum its own type)."""
     try:
         return enum.Value(name)
     except ValueError:

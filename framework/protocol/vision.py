@@ -15,6 +15,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from google.protobuf.message import DecodeError
 
@@ -267,12 +268,13 @@ def _decode_geometry(geometry: pb.SSL_GeometryData, source: str) -> FieldGeometr
     for index, line in enumerate(size.field_lines):
         values = (line.p1.x, line.p1.y, line.p2.x, line.p2.y, line.thickness)
         _require_finite(values, f"geometry.field.field_lines[{index}]", source)
-        lines.append(FieldLine(_text(line.name), *(value / MM_PER_M for value in values),
+        x1, y1, x2, y2, thickness = (value / MM_PER_M for value in values)
+        lines.append(FieldLine(_text(line.name), x1, y1, x2, y2, thickness,
                                shape=_SHAPE_NAME(line.type) if line.HasField("type") else None))
     arcs = []
     for index, arc in enumerate(size.field_arcs):
-        values = (arc.center.x, arc.center.y, arc.radius, arc.a1, arc.a2, arc.thickness)
-        _require_finite(values, f"geometry.field.field_arcs[{index}]", source)
+        arc_values = (arc.center.x, arc.center.y, arc.radius, arc.a1, arc.a2, arc.thickness)
+        _require_finite(arc_values, f"geometry.field.field_arcs[{index}]", source)
         arcs.append(FieldArc(_text(arc.name), arc.center.x / MM_PER_M, arc.center.y / MM_PER_M,
                              arc.radius / MM_PER_M, arc.a1, arc.a2, arc.thickness / MM_PER_M,
                              shape=_SHAPE_NAME(arc.type) if arc.HasField("type") else None))
@@ -485,7 +487,7 @@ def field_from_geometry(info: FieldGeometryInfo,
         A field named ``"vision"``.
     """
     base = base if base is not None else field_by_name()
-    values: dict[str, float] = {
+    values: dict[str, Any] = {
         "length_m": info.length_m,
         "width_m": info.width_m,
         "goal_width_m": info.goal_width_m,

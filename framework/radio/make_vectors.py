@@ -226,8 +226,8 @@ def render() -> str:
         encode_packet(Team.YELLOW, 1, [None, STOP], page=1),
     ]
     mixed = bytearray(encode_packet(Team.YELLOW, 2, commands))
-    for slot, bits in ((1, (5,)), (3, (40, 7))):  # slot 1: one error; slot 3: two errors
-        start = 2 + 6 * slot
+    for index, bits in ((1, (5,)), (3, (40, 7))):  # slot 1: one error; slot 3: two errors
+        start = 2 + 6 * index
         mixed[start : start + 6] = _flip(bytes(mixed[start : start + 6]), *bits)
     packets.append(bytes(mixed))
     for packet in packets:

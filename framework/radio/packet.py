@@ -347,10 +347,10 @@ def _decode_slot_bytes(data: bytes) -> SlotResult:
         return _STOP_SLOT_RESULT
     check = data[0] << 8 | data[1]
     word = data[2] << 24 | data[3] << 16 | data[4] << 8 | data[5]
-    status, word, bit = ecc.correct(word, check)
-    if word is None:
+    status, corrected, bit = ecc.correct(word, check)
+    if corrected is None:
         return _REJECTED_SLOT_RESULT
-    fields = SlotFields.from_data_word(word)
+    fields = SlotFields.from_data_word(corrected)
     return SlotResult(status, fields.to_command(), bit, fields)
 
 

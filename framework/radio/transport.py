@@ -419,7 +419,7 @@ class UdpRadioReceiver(_Closing):
 
     def receive_datagrams(self, limit: int = 1000) -> list[bytes]:
         """Every datagram waiting now (at most ``limit``), raw; never blocks."""
-        datagrams = []
+        datagrams: list[bytes] = []
         while len(datagrams) < limit:
             try:
                 # Twice the packet size, so an oversized datagram is seen as too long instead of

@@ -251,6 +251,7 @@ async def _realtime(duration_s: float, clients: int, nice: int = 0,
                     lock_memory: bool = False, rt_priority: int | None = None) -> dict:
     core = ServerCore(ServerConfig(), start_time=time.monotonic())
     server = RealtimeServer(core, ("127.0.0.1", 0), vision=parse_udp_url("udp://127.0.0.1:0"))
+    assert server.vision_sock is not None  # a vision URL was given
     vision_port = server.vision_sock.getsockname()[1]
     load = await asyncio.create_subprocess_exec(
         sys.executable, "-m", "framework.server.loadgen", "--server-port",

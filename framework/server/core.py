@@ -30,8 +30,13 @@ from typing import NamedTuple
 
 from framework.protocol import messages as msg
 from framework.protocol.errors import InputError
-from framework.protocol.referee import LegacyRefereePacket, RefereeTranslator, decode_referee
-from framework.protocol.vision import decode_wrapper
+from framework.protocol.referee import (
+    LegacyRefereePacket,
+    RefereeState,
+    RefereeTranslator,
+    decode_referee,
+)
+from framework.protocol.vision import FieldGeometryInfo, decode_wrapper
 from framework.radio.packet import SLOTS_PER_PACKET, encode_packet
 from framework.server.sessions import Address, Session, SessionTable, format_address
 from framework.tracking.kalman import TrackerConfig, WorldTracker
@@ -97,9 +102,9 @@ class ServerCore:
         self.watcher = SVWatcher(self.config.merge)
         self.tracker = WorldTracker(self.config.tracker)
         self.referee = RefereeTranslator()
-        self.referee_state = None
+        self.referee_state: RefereeState | None = None
         self.world: WorldState = WorldState(0.0, None, ())
-        self.vision_geometry = None
+        self.vision_geometry: FieldGeometryInfo | None = None
         self.overrides: dict[tuple[Team, int], RobotCommand] = {}
         self._vision_clock_offset: float | None = None
         self._radio_sequence = {team: 0 for team in Team}
@@ -168,7 +173,7 @@ class ServerCore:
         """The ``see`` datagram (global frame, mm, degrees) for a protocol version."""
         world = self.world
         mm, deg = msg.SEE_MM_DECIMALS, msg.SEE_DEGREE_DECIMALS
-        ball = None
+        ball: tuple[float, ...] | None = None
         if world.ball is not None:
             b = world.ball
             ball = (_round(b.x_m * MM_PER_M, mm), _round(b.y_m * MM_PER_M, mm))
@@ -181,9 +186,10 @@ class ServerCore:
             number = robot.robot_id - base + 1
             if not 1 <= number <= limit:
                 continue  # a pattern id no RoboNum maps to: not one of the two teams' robots
-            values = (robot.team.letter, number, _round(robot.x_m * MM_PER_M, mm),
-                      _round(robot.y_m * MM_PER_M, mm),
-                      _round(math.degrees(robot.heading_rad), deg))
+            values: tuple[object, ...] = (robot.team.letter, number,
+                                          _round(robot.x_m * MM_PER_M, mm),
+                                          _round(robot.y_m * MM_PER_M, mm),
+                                          _round(math.degrees(robot.heading_rad), deg))
             if with_velocity:
                 values += (_round(robot.vx_mps * MM_PER_M, mm),
                            _round(robot.vy_mps * MM_PER_M, mm),
@@ -212,7 +218,7 @@ class ServerCore:
             self._reject("referee.rejected", source, error)
             return []
         time_s = _round(self.server_time(now), 3)
-        outputs = []
+        outputs: list[Send] = []
         for char in chars:
             hear = msg.Hear(time_s, msg.REFEREE_ID, msg.RefereeBox(ord(char))).encode()
             outputs.extend(Send(session.address, hear) for session in self.sessions)

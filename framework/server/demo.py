@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 
 from framework.protocol import messages as msg
 from framework.protocol.referee import LegacyRefereePacket
+from framework.radio.packet import DecodedPacket
 from framework.radio.transport import UdpRadioReceiver, UdpSink
 from framework.server.core import ServerConfig, ServerCore
 from framework.server.endpoints import parse_udp_url
@@ -95,6 +96,7 @@ async def run_demo(duration_s: float = 6.0, out=print) -> dict:
     server = RealtimeServer(core, ("127.0.0.1", 0), vision=parse_udp_url("udp://127.0.0.1:0"),
                             referees=[(parse_udp_url("udp://127.0.0.1:0"), True)], radio=radio)
     address = ("127.0.0.1", server.client_port)
+    assert server.vision_sock is not None  # a vision URL was given
     vision_port = server.vision_sock.getsockname()[1]
     referee_port = server.referee_socks[0][0].getsockname()[1]
     out(f"server: clients on udp://127.0.0.1:{server.client_port}, vision on "
@@ -107,8 +109,10 @@ async def run_demo(duration_s: float = 6.0, out=print) -> dict:
     for client in clients:
         # Stop answering a little before the end, so the last radio packets carry the last coms.
         client.stop_at_s = duration_s - 0.2
-        loop.add_reader(client.sock, lambda c=client: c.on_readable(address,
-                                                                    time.monotonic() - start))
+        def readable(c: DemoClient = client) -> None:
+            c.on_readable(address, time.monotonic() - start)
+
+        loop.add_reader(client.sock, readable)
         client.connect(address)
 
     out_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -124,7 +128,7 @@ async def run_demo(duration_s: float = 6.0, out=print) -> dict:
         (4.0, lambda: clients[1].connect(address)),
     ]
 
-    decoded = {team: [] for team in Team}
+    decoded: dict[Team, list[DecodedPacket]] = {team: [] for team in Team}
 
     def drain_radio() -> None:
         # Read often: a kernel socket buffer holds only a few hundred datagrams.

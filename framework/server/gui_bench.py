@@ -71,15 +71,16 @@ async def _scenario(name: str, seconds: float, gui_on: bool, readers: int,
     gui = None
     reader = None
     stall = None
+    port = 0  # the GUI's (readers and a stalled browser need the GUI on)
     if gui_on:
         gui = GuiServer(ServerFeed(core, stats=server.stats, clock=server.clock))
-        await gui.start("127.0.0.1", 0)
+        port = await gui.start("127.0.0.1", 0)
     if readers:
         reader = subprocess.Popen([sys.executable, "-m", "framework.server.gui_bench", "reader",
-                                   str(gui.port), str(readers)],
+                                   str(port), str(readers)],
                                   stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
     if stalled:
-        stall = _stalled_websocket(gui.port)
+        stall = _stalled_websocket(port)
     deadline = time.monotonic() + 60.0
     while gui is not None and len(gui.browsers) < readers + (1 if stalled else 0):
         if time.monotonic() > deadline:

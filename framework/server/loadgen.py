@@ -35,7 +35,7 @@ def run(server_port: int, vision_port: int, clients: int, duration_s: float) -> 
     scene = SyntheticScene(seed=1)
     received = [0] * clients
     gaps_max = [0.0] * clients
-    last = [None] * clients
+    last: list[float | None] = [None] * clients
     start = time.monotonic()
     frame = 0
     next_frame = start
@@ -50,18 +50,20 @@ def run(server_port: int, vision_port: int, clients: int, duration_s: float) -> 
             next_frame = start + frame / FRAME_RATE_HZ
         for key, _ in selector.select(max(0.0, next_frame - time.monotonic())):
             index = key.data
+            sock = socks[index]
             while True:
                 try:
-                    data = key.fileobj.recv(65535)
+                    data = sock.recv(65535)
                 except BlockingIOError:
                     break
                 if data.startswith(b"(see"):
                     received[index] += 1
                     stamp = time.monotonic()
-                    if last[index] is not None:
-                        gaps_max[index] = max(gaps_max[index], stamp - last[index])
+                    previous = last[index]
+                    if previous is not None:
+                        gaps_max[index] = max(gaps_max[index], stamp - previous)
                     last[index] = stamp
-                    key.fileobj.sendto(b"(com (500 0 0 0 0 0))", server)
+                    sock.sendto(b"(com (500 0 0 0 0 0))", server)
     for sock in socks:
         sock.sendto(b"(bye)", server)
         sock.close()

@@ -16,7 +16,7 @@ from __future__ import annotations
 import selectors
 import socket
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 from framework.server.core import RadioOut, Send, ServerCore
@@ -143,7 +143,7 @@ class LockstepServer:
             self._drain()
         return True
 
-    def step(self, vision: list[bytes] = (), referee: list[tuple[bytes, bool]] = (),
+    def step(self, vision: Sequence[bytes] = (), referee: Sequence[tuple[bytes, bool]] = (),
              while_waiting: Callable[[], None] | None = None) -> list[RadioOut]:
         """Advance one frame: :meth:`serve` then :meth:`collect`.
 
@@ -166,7 +166,8 @@ class LockstepServer:
             radio = self.collect()  # even after an error: never left mid-frame
         return radio
 
-    def serve(self, vision: list[bytes] = (), referee: list[tuple[bytes, bool]] = ()) -> None:
+    def serve(self, vision: Sequence[bytes] = (),
+              referee: Sequence[tuple[bytes, bool]] = ()) -> None:
         """The first half of a frame: take its vision and referee packets, send every ``see``.
 
         The clients' budget starts here. Until :meth:`collect`, the caller may do work of its

@@ -15,6 +15,7 @@ import gc
 import logging
 import socket
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 from framework.radio.transport import NullSink, RadioSink
@@ -65,8 +66,8 @@ class RealtimeServer:
 
     def __init__(self, core: ServerCore, client_address: tuple[str, int],
                  vision: UdpUrl | None = None,
-                 referees: list[tuple[UdpUrl, bool]] = (),
-                 radio: dict[Team, RadioSink] | None = None,
+                 referees: Sequence[tuple[UdpUrl, bool]] = (),
+                 radio: Mapping[Team, RadioSink] | None = None,
                  period_s: float = FRAME_PERIOD_S, clock=time.monotonic) -> None:
         self.core = core
         self.period_s = period_s
@@ -115,6 +116,7 @@ class RealtimeServer:
             self._send(self.core.on_referee(data, self.clock(), legacy))
 
     def _on_vision_readable(self) -> None:
+        assert self.vision_sock is not None  # read only when there is one
         for data, _address in self._read(self.vision_sock):
             arrived = self.clock()
             self.core.on_vision(data, arrived)

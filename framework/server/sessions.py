@@ -97,7 +97,7 @@ class SessionTable:
     log_size: int = 1000
     by_address: dict = field(default_factory=dict)
     by_robot: dict = field(default_factory=dict)
-    events: collections.deque = field(default=None)
+    events: collections.deque[ConnectionEvent] = field(init=False)  # __post_init__ makes it
     next_id: int = 1
 
     def __post_init__(self) -> None:

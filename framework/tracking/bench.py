@@ -54,13 +54,13 @@ def _scene(frames: int, seed: int) -> list[tuple[CameraFrame, CameraFrame]]:
                     per_camera[camera][1].append(
                         RobotDetection(team, i if i <= 5 else i - 5, x, y, heading, 0.95)
                     )
-        pair = tuple(
+        first, second = (
             CameraFrame(camera, k, k * FRAME_PERIOD_S + camera * 0.007,
                         k * FRAME_PERIOD_S + camera * 0.007 + 0.002,
                         tuple(per_camera[camera][0]), tuple(per_camera[camera][1]))
             for camera in (0, 1)
         )
-        out.append(pair)
+        out.append((first, second))
     return out
 
 
@@ -85,6 +85,7 @@ def run(frames: int = 2000, seed: int = 1, warmup: int = 200) -> dict[str, list[
         watcher.push(first)
         watcher.push(second)
         merged = watcher.take()
+        assert merged is not None  # both cameras' frames were pushed
         t1 = clock()
         tracker.update(merged)
         world = tracker.estimate(merged.t_capture_s)

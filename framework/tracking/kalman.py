@@ -564,7 +564,7 @@ class WorldTracker:
         _fill_model(self._robot_f, self._robot_q, dt_s, self._robot_psds)
         self._frame_dt_s = dt_s
         pending = self._pending
-        tracks = self._robots.values()
+        tracks: Iterable[_Track] = self._robots.values()
         if self._ball is not None:
             tracks = (self._ball, *tracks)
         for track in tracks:
@@ -601,8 +601,8 @@ class WorldTracker:
         dt_s = self._frame_dt_s
         post = track.kf.P
         last = track.last_post
-        if (dt_s is not None and last is not None and track.last_kind == kind
-                and track.last_index == self._n_updates - 1
+        if (dt_s is not None and last is not None and track.last_dt_s is not None
+                and track.last_kind == kind and track.last_index == self._n_updates - 1
                 and abs(dt_s - track.last_dt_s) <= STEADY_DT_TOLERANCE_S
                 and (np.abs(post - last) <= STEADY_RELATIVE_TOLERANCE * np.abs(post)).all()):
             track.steady = _Steady(track.kf, dt_s, kind, r)
@@ -657,7 +657,8 @@ class WorldTracker:
             d2 = (s11 * ex * ex - 2.0 * s01 * ex * ey + s00 * ey * ey) / det
             if d2 < best_d2:
                 best, best_d2, best_e2 = candidate, d2, ex * ex + ey * ey
-        if best_d2 <= cfg.ball_gate_chi2 or best_e2 <= cfg.ball_gate_min_m**2:
+        if best is not None and (best_d2 <= cfg.ball_gate_chi2
+                                 or best_e2 <= cfg.ball_gate_min_m**2):
             # Passing H makes filterpy skip its reshape of z, which is already a column.
             kf.update(np.array([[best.x_m], [best.y_m]]), H=self._ball_h)
             self._learn(track, _BALL, r)
@@ -684,6 +685,7 @@ class WorldTracker:
         """The steady-state update of a ball track; False if it does not apply this frame."""
         cfg = self.config
         steady = track.steady
+        assert steady is not None  # called for pending tracks, which are steady (_predict_all)
         x, y, vx, vy = track.kf.x[:, 0].tolist()
         dt = steady.dt_s
         px = x + vx * dt
@@ -807,6 +809,7 @@ class WorldTracker:
         """The steady-state update of a robot track; False if it does not apply this frame."""
         cfg = self.config
         steady = track.steady
+        assert steady is not None  # called for pending tracks, which are steady (_predict_all)
         heading = detection.orientation_rad
         if steady.kind != (_ROBOT_POSITION if heading is None else _ROBOT_POSE):
             return False

@@ -15,6 +15,7 @@ import tomllib
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
+from typing import Any
 
 _FIELDS_FILE = Path(__file__).with_name("fields.toml")
 
@@ -97,7 +98,7 @@ class FieldGeometry:
         return math.hypot(-depth, max(0.0, abs(y_m) - half_stretch - self.defense_radius_m))
 
     @classmethod
-    def from_table(cls, name: str, table: dict) -> FieldGeometry:
+    def from_table(cls, name: str, table: dict[str, Any]) -> FieldGeometry:
         """Build a geometry from one TOML table; a missing or unknown key is a clear error."""
         names = {f.name for f in dataclasses.fields(cls)} - {"name"}
         missing = sorted(names - table.keys())
@@ -111,7 +112,7 @@ class FieldGeometry:
         return cls(name=name, **values)
 
 
-def builtin_table(tables: dict[str, dict], name: str, what: str) -> dict:
+def builtin_table(tables: dict[str, dict[str, Any]], name: str, what: str) -> dict[str, Any]:
     """The table ``name`` of a built-in TOML file, or a KeyError that lists the known names and
     suggests the nearest one ("did you mean ...")."""
     if name not in tables:
@@ -123,7 +124,7 @@ def builtin_table(tables: dict[str, dict], name: str, what: str) -> dict:
 
 
 @cache
-def _builtin_tables() -> dict[str, dict]:
+def _builtin_tables() -> dict[str, dict[str, Any]]:
     with _FIELDS_FILE.open("rb") as handle:
         return tomllib.load(handle)
 
