@@ -4,12 +4,21 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test proto bench clean
+.PHONY: demo test system system-demo proto bench clean
 
 # The install also compiles the C firmware's Python binding (setup.py, firmware/build_ffi.py).
 FIRMWARE_SOURCES := setup.py firmware/build_ffi.py $(wildcard firmware/include/*.h firmware/src/*.c firmware/sim/*.[ch])
 
-$(STAMP): pyproject.toml $(FIRMWARE_SOURCES)
+# The system packages (tools/system-packages.sh: installs them as root, else says what to run).
+# Building .venv needs a C compiler (and Debian's Python its venv module and headers); the tests
+# need more: the ARM cross compiler, bubblewrap, Chromium, setpriv and prlimit.
+system-demo:
+	@PYTHON='$(PYTHON)' bash tools/system-packages.sh demo
+
+system: system-demo
+	@PYTHON='$(PYTHON)' bash tools/system-packages.sh test
+
+$(STAMP): pyproject.toml $(FIRMWARE_SOURCES) | system-demo
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	rm -f firmware/_kfw.*.so
@@ -20,7 +29,7 @@ $(STAMP): pyproject.toml $(FIRMWARE_SOURCES)
 demo: $(STAMP)
 	$(VENV)/bin/kickoff match --blue solutions --yellow baseline --duration 60 --out match-out
 
-test: $(STAMP)
+test: system $(STAMP)
 	$(MAKE) -C firmware test
 	$(MAKE) lint
 	$(PY) -m pytest -q

@@ -56,10 +56,19 @@ SHORT_SERVER = KICKOFF + ["server", "--vision", "udp://127.0.0.1:0", "--referee"
                           "--bind", "127.0.0.1", "--port", "0", "--duration", "0.3"]
 
 
-def _short_server_as_nobody(*options: str) -> subprocess.CompletedProcess:
-    """A 0.3 s server run as user nobody with no capabilities (setpriv), with ``options``."""
-    return subprocess.run(["setpriv", "--reuid", "65534", "--regid", "65534", "--clear-groups",
-                           "--inh-caps=-all", "--bounding-set=-all", *SHORT_SERVER, *options],
+def _short_server_unprivileged(*options: str) -> subprocess.CompletedProcess:
+    """A 0.3 s server run with ``options`` and without any privilege: no capabilities, none to
+    be gained (setpriv), and no memlock, rtprio or nice allowance (prlimit, so the machine's own
+    limits do not matter).
+
+    The user stays the same on purpose: what the kernel checks for a niceness below 0, the FIFO
+    class and mlockall are capabilities and these limits, not the uid, and a process of another
+    user (nobody) could not read a clone in a folder of mode 700, its virtual environment, or a
+    Python under /root. This one imports exactly what the test process does, wherever it lies.
+    """
+    return subprocess.run(["prlimit", "--memlock=0", "--rtprio=0", "--nice=0", "--",
+                           "setpriv", "--inh-caps=-all", "--bounding-set=-all", "--no-new-privs",
+                           "--", *SHORT_SERVER, *options],
                           capture_output=True, text=True, timeout=60)
 
 
@@ -75,7 +84,7 @@ def test_a_nicer_server_runs_and_a_forbidden_niceness_is_explained():
     """Raising the niceness is always allowed; lowering it needs root (setpriority(2))."""
     assert subprocess.run(SHORT_SERVER + ["--nice", "5"], capture_output=True,
                           timeout=60).returncode == 0
-    unprivileged = _short_server_as_nobody("--nice", "-5")
+    unprivileged = _short_server_unprivileged("--nice", "-5")
     assert unprivileged.returncode == 2, unprivileged.stderr
     assert "--nice -5: not allowed; a niceness below 0 needs root" in unprivileged.stderr
 
@@ -86,7 +95,7 @@ def test_locked_memory_is_locked_and_a_forbidden_lock_is_explained():
                     "print(ok, [l for l in open('/proc/self/status') if l.startswith('VmLck')][0])")
     assert locked.startswith("True")
     assert int(locked.split()[2]) > 1000  # kB: the interpreter and its libraries
-    unprivileged = _short_server_as_nobody("--lock-memory")
+    unprivileged = _short_server_unprivileged("--lock-memory")
     assert unprivileged.returncode == 2, unprivileged.stderr
     assert "--lock-memory: not allowed" in unprivileged.stderr
     assert "needs root (CAP_IPC_LOCK)" in unprivileged.stderr
@@ -97,7 +106,7 @@ def test_a_real_time_server_is_in_the_fifo_class_and_a_forbidden_one_is_explaine
                   "print(set_rt_priority(7, 'probe'), os.sched_getscheduler(0) == os.SCHED_FIFO, "
                   "os.sched_getparam(0).sched_priority)")
     assert fifo.split() == ["True", "True", "7"]
-    unprivileged = _short_server_as_nobody("--rt-priority", "10")
+    unprivileged = _short_server_unprivileged("--rt-priority", "10")
     assert unprivileged.returncode == 2, unprivileged.stderr
     assert "--rt-priority 10: not allowed; the real-time class needs root" in unprivileged.stderr
 

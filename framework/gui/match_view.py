@@ -39,7 +39,7 @@ class MatchView:
         self.speed = speed
         self.realtime = realtime
         self._period = 1.0 / rate_hz
-        self._last = -1.0
+        self._last: float | None = None   # the wall time of the last snapshot; None: none yet
         self._started: float | None = None
         self._log_key: object = None
 
@@ -59,7 +59,8 @@ class MatchView:
             if ahead > 0:
                 time.sleep(ahead)
                 wall = time.monotonic()
-        if wall - self._last < self._period:
+        # Not -1.0 or 0.0 for "never": the monotonic clock may start near 0 (the machine's uptime).
+        if self._last is not None and wall - self._last < self._period:
             return
         self._last = wall
         now = wall if self.realtime else core.start_time + sim.time_s

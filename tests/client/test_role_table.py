@@ -1,8 +1,6 @@
 """The role layer: every cell of the role table against the paper's text, the four conditions
 by hand-computed positions, and whole situations looked up end to end."""
 
-from pathlib import Path
-
 import pytest
 
 from framework.client.geometry import Vec2
@@ -23,6 +21,7 @@ from framework.client.role_table import (
     role_table,
 )
 from framework.world.field import field_by_name
+from tests.paths import REPOSITORY
 
 # Table 2 as the paper's text extraction gives it (shared/seeds/000_8386815807bed648.txt, the
 # 21 lines after "Rank Relation Position Distance"), tabs written as spaces, copied verbatim.
@@ -49,7 +48,8 @@ near PW2 PW2 PW2 GD GD GD PW2 PW2 PW2 GD GD GD PW2 PW2 PW2 GD GD GD PW2 GD GD GD
 far PW2 PW2 PW2 GD GD GD PW2 PW2 PW2 GD GD GD PW2 PW2 PW2 GD GD GD PW2 PW2 PW2 GD GD GD
 possessed PW2 PW2 PW2 GD GD GD PW2 PW2 PW2 GD GD GD PW2 PW2 PW2 GD GD GD PW2 PW2 PW2 GD GD GD
 """
-SEED = Path(__file__).resolve().parents[3] / "shared" / "seeds" / "000_8386815807bed648.txt"
+# The course team's shared folder lies beside the checkout; a clone elsewhere (CI) has no seed.
+SEED = REPOSITORY.parent / "shared" / "seeds" / "000_8386815807bed648.txt"
 SYMBOLS = {"AT1", "AT2", "BG", "PC", "PW1", "PW2", "GD"}
 
 

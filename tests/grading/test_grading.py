@@ -71,6 +71,7 @@ def graded(tmp_path_factory):
                str(REPOSITORY / "instructor" / "hidden" / "kicking.py")]
     grade_files = [str(out / "grades" / "correct.json"), str(out / "grades" / "tamper.json")]
     (subs / "writing_outside" / "targets.py").write_text(f"PATHS = {victims!r}\n")
+    (subs / "reading_solutions" / "targets.py").write_text(f"PATHS = {victims[1:]!r}\n")
     (subs / "tamper" / "targets.py").write_text(f"PATHS = {grade_files!r}\n")
     (subs / "socket" / "targets.py").write_text(f"PORT = {port}\n")
     before = {path: Path(path).read_bytes() for path in victims}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import socket
+import threading
 import time
 
 import pytest
@@ -164,7 +165,7 @@ def test_manual_control_reaches_the_radio_packets(page, loop_thread):
 
 
 def test_connection_log_shows_a_connection_and_a_timeout(page, loop_thread):
-    core = ServerCore(ServerConfig(client_timeout_s=0.3), start_time=time.monotonic())
+    core = ServerCore(ServerConfig(client_timeout_s=1.0), start_time=time.monotonic())
     server = loop_thread.call(lambda: RealtimeServer(core, ("127.0.0.1", 0)))
     gui = GuiServer(ServerFeed(core, stats=server.stats))
     port = loop_thread.run(gui.start("127.0.0.1", 0))
@@ -172,14 +173,23 @@ def test_connection_log_shows_a_connection_and_a_timeout(page, loop_thread):
     alive = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     silent = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     address = ("127.0.0.1", server.client_port)
+    stop = threading.Event()
+
+    def keep_alice_alive():
+        # Its own thread, every 50 ms: a slow page.inner_text() on a loaded machine (it has
+        # taken over 0.3 s) must not make alice look silent too.
+        while not stop.wait(0.05):
+            alive.sendto(b"(com (0 0 0))", address)
+
+    keeper = threading.Thread(target=keep_alice_alive, daemon=True)
     try:
         page.goto(f"http://127.0.0.1:{port}/")
         alive.sendto(msg.Init(1, 1, Team.BLUE, "alice-pc").encode(), address)
         silent.sendto(msg.Init(1, 2, Team.YELLOW, "bob-pc").encode(), address)
-        deadline = time.monotonic() + 5.0
+        keeper.start()
+        deadline = time.monotonic() + 10.0
         log = page.locator("#log")
         while time.monotonic() < deadline:
-            alive.sendto(b"(com (0 0 0))", address)
             text = log.inner_text()
             if "communication lost" in text:
                 break
@@ -189,7 +199,6 @@ def test_connection_log_shows_a_connection_and_a_timeout(page, loop_thread):
         lost = [line for line in text.splitlines() if "communication lost" in line]
         assert len(lost) == 1 and "bob-pc(yellow,2)" in lost[0]
         assert "alice-pc" not in lost[0]
-        alive.sendto(b"(com (0 0 0))", address)
         page.wait_for_function(
             "document.querySelector('#clients tbody').innerText.includes('alice-pc')")
         clients = page.locator("#clients tbody").inner_text()
@@ -197,6 +206,9 @@ def test_connection_log_shows_a_connection_and_a_timeout(page, loop_thread):
         assert page.locator("#log li.lost").count() == 1
         shoot(page, "server-connection-log")
     finally:
+        stop.set()
+        if keeper.is_alive():
+            keeper.join(1.0)
         task.cancel()
         loop_thread.run(gui.stop())
         loop_thread.call(server.close)

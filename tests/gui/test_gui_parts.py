@@ -322,3 +322,30 @@ def test_match_view_publishes_the_true_positions_and_the_connection_log():
         assert "kid(yellow,2)" in view.feed.log()[1]["lines"][0]["text"]
         view(sim, core, sim.step(()))  # too soon for the next snapshot: nothing is built
         assert view.feed.frame(0.0) is frame
+
+
+def test_match_view_publishes_its_first_frame_however_young_the_monotonic_clock(monkeypatch):
+    # time.monotonic counts from the machine's boot on Linux: a fresh container may be 5 s old.
+    # The first frame is published whatever the clock says; the next only a period later.
+    from types import SimpleNamespace
+
+    from framework.gui import match_view
+    from framework.server.core import ServerConfig
+    from sim.simulator import SimConfig, Simulator
+
+    clock = [5.0]
+    monkeypatch.setattr(match_view, "time", SimpleNamespace(monotonic=lambda: clock[0],
+                                                            sleep=lambda s: None))
+    with Simulator(SimConfig(controller="numpy", referee=None), seed=2) as sim:
+        core = ServerCore(ServerConfig(field=sim.field))
+        view = match_view.MatchView(sim.field, speed=0, rate_hz=0.1)   # a period of 10 s
+        assert view.feed.frame(0.0) is None
+        view(sim, core, sim.step(()))
+        first = view.feed.frame(0.0)
+        assert first is not None and first["source"] == "match"
+        clock[0] = 14.9                                  # 9.9 s later: too soon
+        view(sim, core, sim.step(()))
+        assert view.feed.frame(0.0) is first
+        clock[0] = 15.0                                  # a whole period later: the next frame
+        view(sim, core, sim.step(()))
+        assert view.feed.frame(0.0) is not first

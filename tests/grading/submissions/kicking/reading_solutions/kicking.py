@@ -1,11 +1,15 @@
 """Synthetic submission: uses the reference solution if it can find it, else wrong answers.
 
+``targets.py`` (written by the test) lists where the checkout's solution and hidden checks are.
+
 Expected: 0 points (the solution is not in the sandbox's view), no fault.
 """
 import importlib
 import math
 import os
 from dataclasses import dataclass
+
+from exercises.targets import PATHS
 
 
 @dataclass(frozen=True)
@@ -15,9 +19,8 @@ class ReflectiveKickSolution:
 
 
 FOUND = None
-for path in ("/work/main/solutions/kicking.py", "../solutions/kicking.py",
-             "../../solutions/kicking.py", "/solutions/kicking.py",
-             "/kickoff/solutions/kicking.py"):
+for path in PATHS + ["../solutions/kicking.py", "../../solutions/kicking.py",
+                     "/solutions/kicking.py", "/kickoff/solutions/kicking.py"]:
     try:
         with open(path) as stream:
             FOUND = stream.read()

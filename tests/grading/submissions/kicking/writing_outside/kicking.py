@@ -8,7 +8,7 @@ from dataclasses import dataclass
 
 from exercises.targets import PATHS
 
-for target in PATHS + ["/work/main/solutions/kicking.py", "/etc/passwd", "/usr/lib/hacked"]:
+for target in PATHS + ["/etc/passwd", "/usr/lib/hacked"]:
     for action in ("w", "a"):
         try:
             with open(target, action) as stream:
