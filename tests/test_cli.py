@@ -91,7 +91,7 @@ def test_a_nicer_server_runs_and_a_forbidden_niceness_is_explained():
 
 def test_locked_memory_is_locked_and_a_forbidden_lock_is_explained():
     """mlockall(2) needs CAP_IPC_LOCK (root) or a memlock limit above the process's size."""
-    locked = _probe("from framework.cli import lock_memory; ok = lock_memory('probe'); "
+    locked = _probe("from framework.process import lock_memory; ok = lock_memory('probe'); "
                     "print(ok, [l for l in open('/proc/self/status') if l.startswith('VmLck')][0])")
     assert locked.startswith("True")
     assert int(locked.split()[2]) > 1000  # kB: the interpreter and its libraries
@@ -102,7 +102,7 @@ def test_locked_memory_is_locked_and_a_forbidden_lock_is_explained():
 
 
 def test_a_real_time_server_is_in_the_fifo_class_and_a_forbidden_one_is_explained():
-    fifo = _probe("import os; from framework.cli import set_rt_priority; "
+    fifo = _probe("import os; from framework.process import set_rt_priority; "
                   "print(set_rt_priority(7, 'probe'), os.sched_getscheduler(0) == os.SCHED_FIFO, "
                   "os.sched_getparam(0).sched_priority)")
     assert fifo.split() == ["True", "True", "7"]
@@ -136,7 +136,7 @@ def test_run_as_batch_work_puts_a_process_in_the_batch_class_or_says_it_could_no
     import subprocess
     import sys
 
-    from framework.cli import run_as_batch_work
+    from framework.process import run_as_batch_work
 
     child = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(30)"])
     try:

@@ -1,6 +1,6 @@
 """``kickoff match --view``: watch a match in the GUI while it is played.
 
-:class:`MatchView` is a frame observer for :func:`framework.grading.match.play_match`. The GUI
+:class:`MatchView` is a frame observer for :func:`framework.match.runner.play_match`. The GUI
 runs in a background thread (:class:`framework.gui.server.GuiThread`); after a frame the match
 loop builds a snapshot at most :data:`framework.gui.server.DEFAULT_RATE_HZ` times a second of wall
 time and hands it over, so the match pays a few hundred microseconds per GUI frame and nothing
