@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from framework.world.robot import robot_by_name
 from sim.physics import PhysicsWorld
 from sim.physics_config import (
     BallConfig,
@@ -51,6 +52,19 @@ def test_seed_wheel_matrix_rows_one_to_three_match_eq2() -> None:
                                 [-math.sin(alpha), math.cos(alpha), length]])
     assert np.allclose(config.wheel_matrix[:3], eq2_rows_1_to_3)
     assert np.allclose(config.wheel_matrix, wheel_matrix_by_hand(config))
+
+
+def test_the_default_body_is_the_robot_models_but_for_the_moment_of_inertia() -> None:
+    # The defaults come from framework/world/robot.toml (seed Table 1: 2.2 kg, 175 mm wide,
+    # 162.5 mm long, 146 mm high, 30.5 mm wheels, 72 mm dribbler); only the moment of inertia
+    # defaults to the uniform truncated disc's instead of robot.toml's 0.0087 kg m^2.
+    config = RobotBodyConfig()
+    assert (config.mass_kg, config.radius_m, config.height_m) == (2.2, 0.0875, 0.146)
+    assert config.front_distance_m == pytest.approx(0.1625 - 0.0875, abs=1e-12)
+    assert (config.wheel_radius_m, config.dribbler_length_m) == (0.0305, 0.072)
+    model = PhysicsConfig.from_robot_parameters(robot_by_name())
+    assert replace(model.robot, moment_kgm2=None) == config
+    assert (model.drive, model.kicker) == (PhysicsConfig().drive, PhysicsConfig().kicker)
 
 
 def test_moment_of_inertia_is_that_of_the_truncated_disc() -> None:

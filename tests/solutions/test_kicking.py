@@ -113,6 +113,25 @@ def test_kicking_straight_on_cannot_be_done():
     assert "too far round" in solution.reason
 
 
+@pytest.mark.parametrize("phi", [math.pi, -math.pi, 3 * math.pi])
+def test_phi_of_exactly_pi_is_wrapped_to_pi_and_falls_back_to_the_positive_edge(phi):
+    # Angles wrap into (-pi, pi] (framework.student.wrap_angle), so -pi and 3 pi are pi. With
+    # phi = pi the residual at theta = +85 deg is 1.4835 + atan2(0.65 * 2 sin 85 deg,
+    # 0.34 * 2 cos 85 deg + 2) - pi = 1.4835 + 0.5614 - 3.1416 = -1.097 < 0: no root, and the
+    # nearest edge is +85 deg.
+    solution = solve_reflective_kick(phi, 2.0)
+    assert not solution.converged
+    assert solution.theta_rad == pytest.approx(LIMIT)
+    assert "phi = 3.142 rad" in solution.reason
+
+
+def test_a_still_ball_kicked_towards_minus_x_faces_pi_not_minus_pi():
+    # Target straight behind along -x: out_angle = atan2(0, -1) = pi; the heading stays pi.
+    pose = reflective_kick_pose((1.0, 0.0), (0.0, 0.0), (-2.0, 0.0))
+    assert pose.heading_rad == math.pi
+    assert pose.position == pytest.approx((1.0965, 0.0), abs=1e-12)  # 75 mm + 21.5 mm behind
+
+
 def test_too_few_iterations_reports_non_convergence():
     params = dataclasses.replace(reflective_kick_parameters(), max_iterations=1)
     solution = solve_reflective_kick(1.2, 6.0, params)
