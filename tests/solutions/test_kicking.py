@@ -5,7 +5,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from scipy.optimize import brentq
 
@@ -156,6 +156,7 @@ def test_forward_model_by_hand():
 
 @settings(max_examples=200, deadline=None)
 @given(st.floats(-math.pi, math.pi), st.floats(0.2, 8.0), st.floats(-1.2, 1.2))
+@example(0.2, 0.21875, -0.2)  # leaves along -x: exactly pi one way, -pi the other
 def test_solved_heading_sends_the_ball_at_phi_through_the_forward_model(incoming, v, phi):
     solution = solve_reflective_kick(phi, v)
     if not solution.converged:
@@ -164,8 +165,10 @@ def test_solved_heading_sends_the_ball_at_phi_through_the_forward_model(incoming
     out = reflect_ball((v * math.cos(incoming), v * math.sin(incoming)),
                        reference + solution.theta_rad)
     expected = reference + phi
-    assert math.atan2(out[1], out[0]) == pytest.approx(
-        math.atan2(math.sin(expected), math.cos(expected)), abs=1e-9)
+    # The difference of the directions, the short way round: a ball leaving along -x may come
+    # out as pi or as -pi (incoming 0.2 rad, phi -0.2 rad: expected exactly pi).
+    miss = math.remainder(math.atan2(out[1], out[0]) - expected, math.tau)
+    assert miss == pytest.approx(0.0, abs=1e-9)
 
 
 def test_pose_puts_the_kicker_behind_the_ball_facing_theta():
