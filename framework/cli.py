@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import sys
 
 from framework import __version__
@@ -19,7 +20,10 @@ from framework.options import setup_logging
 COMMAND_MODULES: tuple[str, ...] = (
     "framework.server.cli", "sim.cli", "framework.match.cli", "framework.client.cli",
     "framework.gui.cli", "sim.firmware_bench", "framework.grading.cli", "framework.course.cli",
+    "framework.course.authoring",
 )
+"""The modules that add subcommands; one missing from this installation (the student release
+leaves out the course team's tools) is skipped."""
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -31,7 +35,8 @@ def build_parser() -> argparse.ArgumentParser:
     bench = commands.add_parser("bench", help="measure the framework's speed")
     targets = bench.add_subparsers(dest="target", metavar="TARGET", required=True)
     for name in COMMAND_MODULES:
-        importlib.import_module(name).register(commands, targets)
+        if importlib.util.find_spec(name) is not None:
+            importlib.import_module(name).register(commands, targets)
     return parser
 
 

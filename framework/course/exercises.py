@@ -62,6 +62,7 @@ DEFAULT_RE = re.compile(r"^[ \t]*#[ \t]*DEFAULT:[ \t]?(?P<code>.*)$")
 MARKER_TEXT_RE = re.compile(r"(BEGIN|END) SOLUTION")
 IMPORT_RE = re.compile(r"^(?P<head>[ \t]*(?:from|import)[ \t]+)solutions(?=[.\s])")
 STRING_RE = re.compile(r"""(?P<quote>["'])solutions\.""")
+CITED_RE = re.compile(r"\bsolutions(?=[./][A-Za-z_])")
 
 YOUR_CODE_HERE = "# YOUR CODE HERE"
 
@@ -106,9 +107,23 @@ class Region:
     defaults: tuple[str, ...]
 
 
-def header_line(relative: str) -> str:
-    """The first line of every generated file (short enough for the line-length lint)."""
-    return f"# GENERATED from solutions/{relative} by `kickoff exercises`: do not edit."
+EXERCISE_HEADER = "# Your exercise: write your code where it says YOUR CODE HERE; the rest is given."
+"""The first line of a generated file with solution regions: it speaks to the student."""
+GIVEN_HEADER = "# Given: this file works as it is; read it, use it, change it if you need to."
+"""The first line of a generated file without solution regions."""
+GENERATED_HEADERS = (EXERCISE_HEADER, GIVEN_HEADER)
+"""Every generated file starts with one of these (and so says it was made by the generator:
+``kickoff exercises`` writes nothing else with these lines)."""
+
+
+def header_line(relative: str, has_regions: bool = True) -> str:
+    """The first line of a generated file (short enough for the line-length lint).
+
+    ``relative`` is kept for the callers' sake: the header does not name the reference file,
+    since the student's copy of the course has none.
+    """
+    del relative
+    return EXERCISE_HEADER if has_regions else GIVEN_HEADER
 
 
 def find_regions(lines: list[str], path: Path | str) -> list[Region]:
@@ -282,9 +297,12 @@ def _stub_lines(region: Region, tree: ast.Module, defaults: _Defaults, path: Pat
 
 
 def rewrite_imports(line: str) -> str:
-    """``solutions`` -> ``exercises`` in import statements and in module-path strings."""
+    """``solutions`` -> ``exercises`` in import statements, in module-path strings, and in the
+    module and file names that comments and docstrings cite (``solutions.skills.go_to``,
+    ``solutions/skills.py``): the student's copy names only their own package."""
     line = IMPORT_RE.sub(lambda match: match.group("head") + "exercises", line)
-    return STRING_RE.sub(lambda match: match.group("quote") + "exercises.", line)
+    line = STRING_RE.sub(lambda match: match.group("quote") + "exercises.", line)
+    return CITED_RE.sub("exercises", line)
 
 
 def strip_solutions(source: str, path: Path | str, relative: str | None = None,
@@ -315,7 +333,7 @@ def strip_solutions(source: str, path: Path | str, relative: str | None = None,
                             f"the solution does not parse: {error.msg}") from error
     defaults = _Defaults(tree)
     warnings = [] if warnings is None else warnings
-    out = [header_line(relative or Path(path).name)]
+    out = [header_line(relative or Path(path).name, bool(regions))]
     origin = [1]  # the solution line each output line comes from, for error messages
     cursor = 0
     for region in regions:
@@ -376,7 +394,9 @@ def generate(solutions: Path = SOLUTIONS_DIR, out: Path = EXERCISES_DIR,
             if regions:
                 raise ExerciseError(shown, regions[0].begin,
                                     "solution regions are only supported in .py files")
-            generated[Path(relative)] = header_line(relative) + "\n" + text
+            generated[Path(relative)] = (header_line(relative, False) + "\n"
+                                         + "\n".join(rewrite_imports(line)
+                                                     for line in text.splitlines()) + "\n")
         else:
             raise ExerciseError(shown, 1, f"don't know how to mark a {path.suffix or 'suffix-less'}"
                                           f" file as generated; keep only .py and "

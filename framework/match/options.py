@@ -6,16 +6,18 @@ from __future__ import annotations
 import argparse
 
 from framework.options import positive
+from framework.paths import layout
 
 
 def add_match_options(parser: argparse.ArgumentParser, duration_s: float) -> None:
     """``--blue``, ``--yellow``, ``--seed``, ``--duration`` and ``--no-pipeline``: which match to
     play (``kickoff match`` and ``kickoff bench match``)."""
-    parser.add_argument("--blue", default="solutions", metavar="TEAM",
-                        help="the blue team: a folder, or solutions, exercises, baseline "
-                             "(default solutions)")
-    parser.add_argument("--yellow", default="baseline", metavar="TEAM",
-                        help="the yellow team (default baseline)")
+    teams = layout()
+    parser.add_argument("--blue", default=teams.default_blue, metavar="TEAM",
+                        help=f"the blue team: a folder, or one of {', '.join(teams.named_teams)} "
+                             f"(default {teams.default_blue})")
+    parser.add_argument("--yellow", default=teams.default_yellow, metavar="TEAM",
+                        help=f"the yellow team (default {teams.default_yellow})")
     parser.add_argument("--seed", type=int, default=0, help="the match seed (default 0)")
     parser.add_argument("--duration", type=positive, default=duration_s, metavar="S",
                         help=f"playing time in simulated seconds, two halves "

@@ -16,6 +16,7 @@ from framework.course.exercises import (
     ExerciseError,
     check_up_to_date,
     generate,
+    GENERATED_HEADERS,
     header_line,
     strip_solutions,
 )
@@ -202,7 +203,7 @@ def test_every_generated_file_says_it_is_generated():
     for path in EXERCISES_DIR.rglob("*"):
         if path.is_file() and "__pycache__" not in path.parts:
             first = path.read_text(encoding="utf-8").splitlines()[0]
-            assert first.startswith("# GENERATED from solutions/"), path
+            assert first in GENERATED_HEADERS, path
 
 
 def test_generated_kicking_and_safety_stubs_import_and_return_harmless_values():

@@ -1,4 +1,8 @@
-"""Every Python example in docs/algorithms/ runs, and its assertions hold."""
+"""Every Python example in docs/algorithms/ runs, and its assertions hold.
+
+The pages are written for the student, so their examples import ``exercises.*``; here they run
+against the reference team (each ``exercises.`` import becomes ``solutions.``), whose answers
+the examples' assertions state."""
 
 import re
 
@@ -9,6 +13,11 @@ from tests.paths import DOCS
 DOCS = DOCS / "algorithms"
 PAGES = sorted(DOCS.glob("*.md"))
 BLOCK = re.compile(r"^```python\n(.*?)^```", re.DOTALL | re.MULTILINE)
+
+
+def against_the_reference(block: str) -> str:
+    """The example with its imports of the student's modules pointed at the reference team."""
+    return re.sub(r"\b(from|import) exercises\.", r"\1 solutions.", block)
 
 
 def test_every_algorithm_page_is_there():
@@ -22,7 +31,7 @@ def test_every_algorithm_page_is_there():
 def test_examples_run(page, capsys):
     namespace: dict = {}
     for block in BLOCK.findall(page.read_text()):
-        exec(compile(block, str(page), "exec"), namespace)  # noqa: S102 - our own docs
+        exec(compile(against_the_reference(block), str(page), "exec"), namespace)  # noqa: S102 - our own docs
 
 
 def test_planning_example_prints_what_the_page_says():
@@ -34,5 +43,6 @@ def test_planning_example_prints_what_the_page_says():
     import io
     out = io.StringIO()
     with contextlib.redirect_stdout(out):
-        exec(compile(block, "path-planning.md", "exec"), namespace)  # noqa: S102
+        exec(compile(against_the_reference(block), "path-planning.md", "exec"),
+             namespace)  # noqa: S102
     assert out.getvalue().strip() == expected
