@@ -138,6 +138,121 @@ def _resolve(team: str):
         return None
 
 
+STATS_PREFIX = "kickoff-client-stats "
+"""The last line a client prints on its standard output: its counters as JSON
+(:func:`stats_line`), which ``kickoff match`` reads from each client's log."""
+
+
+def _target_file(spec, module_name: str) -> str:
+    """Where a relative module of the team lives, for messages."""
+    if module_name.startswith("."):
+        return str(spec.path / (module_name.lstrip(".").replace(".", "/") + ".py"))
+    return module_name
+
+
+def _entry_problem(spec, kind: str, entry_id: str, target: str, registry) -> tuple[str, str] | None:
+    """What is wrong with one registry entry of the team, and the fix; None if it loads."""
+    import importlib.util
+
+    from framework.client.contracts import Role
+    from framework.client.registry import RegistryError
+
+    module_name, _, attribute = target.partition(":")
+    where = _target_file(spec, module_name)
+    try:
+        value = registry.load(entry_id)
+    except RegistryError as error:
+        text = str(error)
+        prefix = f"{registry.kind} {entry_id!r} -> {target!r}: "
+        text = text[len(prefix):] if text.startswith(prefix) else text
+        if spec.package.startswith("kickoff_team_"):   # a folder's made-up package name
+            if text.startswith(f"{spec.package}."):
+                text = "the team's module " + text[len(spec.package) + 1:]
+            text = text.replace(f"{spec.package}.", "")
+        cause = error.__cause__
+        try:
+            wanted = importlib.util.resolve_name(module_name, spec.package)
+        except (ImportError, ValueError):
+            wanted = module_name
+        if isinstance(cause, ModuleNotFoundError) and (
+                cause.name is None or wanted == cause.name
+                or wanted.startswith(f"{cause.name}.")):
+            fix = (f"correct the module in team.toml, or create {where}"
+                   if module_name.startswith(".") else
+                   "name a module of the team ('.module:Class') or an installed package")
+        elif cause is not None:
+            import traceback
+            frames = traceback.extract_tb(cause.__traceback__)
+            at = f" (at {frames[-1].filename}:{frames[-1].lineno})" if frames else ""
+            fix = f"fix the error in {where}{at}: importing the module must not fail"
+        else:
+            fix = (f"define {attribute} in {where}, or name in team.toml a {kind} that is "
+                   f"there")
+        return text, fix
+    if kind == "role" and not (isinstance(value, type) and issubclass(value, Role)):
+        return (f"{target} is not a class derived from framework.student.Role",
+                f"name a Role subclass, or derive {attribute} from framework.student.Role")
+    if kind != "role" and not callable(value):
+        return f"{target} is not a function", f"name a function in {where}"
+    return None
+
+
+def check_team(spec) -> str | None:
+    """Import every entry of every registry section of the team's ``team.toml`` (``[roles]``,
+    ``[tasks]``, ...), as a match would load them, before the client connects.
+
+    Returns:
+        None if every entry loads, else one message: the manifest, each wrong key with its
+        target, what is wrong and the fix.
+    """
+    import dataclasses
+    import json
+
+    from framework.client.registry import Registry
+
+    manifest = spec.path / "team.toml"
+    problems: dict[tuple[str, str, str], list[str]] = {}   # (section, target, problem) -> keys
+    fixes: dict[tuple[str, str, str], str] = {}
+    for item in dataclasses.fields(spec):
+        registry = getattr(spec, item.name)
+        if not isinstance(registry, Registry):
+            continue
+        for entry_id, target in registry.items():
+            found = _entry_problem(spec, registry.kind, entry_id, target, registry)
+            if found is not None:
+                key = (item.name, target, found[0])
+                problems.setdefault(key, []).append(entry_id)
+                fixes[key] = found[1]
+    if not problems:
+        return None
+    lines = [f"the team {spec.path} cannot play: {manifest} names what does not load"]
+    for key, ids in problems.items():
+        section, target, problem = key
+        lines.append(f"  [{section}] {', '.join(ids)} = {json.dumps(target)}")
+        lines.append(f"    {problem}")
+        lines.append(f"    fix: {fixes[key]}")
+    return "\n".join(lines)
+
+
+def _is_fault(counter: str) -> bool:
+    """A counter of :attr:`RobotBrain.stats` that counts the team's faults (an exception, an
+    overrun, a bad command, a broken role, and the frames it cost), not the game's events."""
+    return (counter.startswith("role.") and counter != "role.changes") or counter in (
+        "stopped.broken-role", "stopped.resting")
+
+
+def stats_line(brain, reason: str) -> str:
+    """The client's last line: :data:`STATS_PREFIX` and its counters as JSON: ``robot``
+    (``blue-3``), ``reason`` (why it stopped), ``faults`` (the fault counters that are not
+    zero), ``stats`` (every counter) and ``broken_roles`` (symbol -> error)."""
+    import json
+    stats = dict(sorted(brain.stats.items()))
+    return STATS_PREFIX + json.dumps({
+        "robot": f"{brain.color.value}-{brain.number}", "reason": reason,
+        "faults": {key: value for key, value in stats.items() if _is_fault(key) and value},
+        "stats": stats, "broken_roles": dict(sorted(brain.broken_roles.items()))})
+
+
 def run_client(args: argparse.Namespace) -> int:
     """``kickoff client``: one robot until stopped, the duration, or the server goes away."""
     from framework.client.connection import ClientConnection
@@ -147,6 +262,10 @@ def run_client(args: argparse.Namespace) -> int:
 
     spec = _resolve(args.team)
     if spec is None:
+        return 2
+    problem = check_team(spec)
+    if problem is not None:
+        print(f"kickoff client: {problem}", file=sys.stderr)
         return 2
     field = field_by_name(args.field)
     if not 1 <= args.number <= field.robots_per_team:
@@ -179,6 +298,7 @@ def run_client(args: argparse.Namespace) -> int:
         connection.stop()
 
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    reason = "crashed"
     try:
         reason = connection.run(args.duration)
     finally:
@@ -187,6 +307,7 @@ def run_client(args: argparse.Namespace) -> int:
         connection.close()
         if recorder is not None:
             recorder.close()
+        print(stats_line(brain, reason), flush=True)
     return 0 if reason in ("stopped", "duration") else 1
 
 

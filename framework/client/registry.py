@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
+import importlib.util
 import re
 from collections.abc import Iterator
 
@@ -103,9 +104,8 @@ class Registry:
         try:
             module = importlib.import_module(module_name, self.package)
         except ModuleNotFoundError as error:
-            raise RegistryError(f"{self.kind} {entry_id!r} -> {target!r}: module "
-                                f"{error.name!r} not found; check the spelling of the module "
-                                f"path") from error
+            raise RegistryError(f"{self.kind} {entry_id!r} -> {target!r}: "
+                                f"{_not_found(module_name, self.package, error)}") from error
         except Exception as error:
             raise RegistryError(f"{self.kind} {entry_id!r} -> {target!r}: importing "
                                 f"{module_name!r} raised {type(error).__name__}: {error}"
@@ -121,3 +121,25 @@ class Registry:
             value = getattr(value, part)
         self._loaded[entry_id] = value
         return value
+
+
+def _not_found(module_name: str, package: str | None, error: ModuleNotFoundError) -> str:
+    """What a ``ModuleNotFoundError`` while importing ``module_name`` means, truthfully."""
+    try:
+        wanted = importlib.util.resolve_name(module_name, package)
+    except (ImportError, ValueError):
+        wanted = module_name
+    missing = error.name or wanted
+    if wanted != missing and not wanted.startswith(missing + "."):
+        # the module exists, but something it imports does not
+        return (f"importing {wanted!r} raised ModuleNotFoundError: {error}; that import, in "
+                f"the team's code, names a module that is not installed here")
+    if module_name.startswith("."):
+        return (f"module {missing!r} not found: the leading dot means a module inside the "
+                f"team's folder, and the team has no {module_name.lstrip('.')!r} (a "
+                f"{module_name.lstrip('.').replace('.', '/')}.py next to team.toml); create "
+                f"it or correct the name")
+    return (f"module {missing!r} not found: {wanted!r} is neither an installed package nor a "
+            f"module on the Python path (a course release has no solutions/, for one). To "
+            f"use code of your own, put it in the team's folder and write the target with a "
+            f"leading dot ('.module:Class', inside the team)")

@@ -65,10 +65,25 @@ def summary(result) -> str:
         f"{'shots':12}{blue['shots']:8d}{yellow['shots']:8d}",
         f"{'fouls':12}{blue['fouls']:8d}{yellow['fouls']:8d}",
     ]
-    crashed = {name: code for name, code in doc["clients"].items() if code not in (0, -15, None)}
+    errors = doc.get("client_errors", {})
+    crashed = {name: code for name, code in doc["clients"].items()
+               if code not in (0, -15, None) and name not in errors}
     if crashed:
         lines.append("clients that exited with an error: " + ", ".join(
             f"{name} (exit {code})" for name, code in sorted(crashed.items())))
+    for name, failure in errors.items():
+        lines.append(f"{name}'s client exited during the match (exit status {failure['exit']}); "
+                     f"its robot stood still from then on"
+                     + (f"; full output: {failure['log']}" if failure.get("log") else ""))
+        lines.extend(f"    {line}" for line in (failure["error"] or "(printed nothing)")
+                     .splitlines()[-8:])
+    faults = doc.get("faults", {})
+    with_faults = {name: counts for name, counts in faults.items() if counts}
+    for name, counts in with_faults.items():
+        lines.append(f"role faults of {name}: " + ", ".join(
+            f"{key} {value}" for key, value in sorted(counts.items())))
+    if faults and not with_faults:
+        lines.append(f"no role errors ({len(faults)} clients reported)")
     if doc["late_answers"]:
         lines.append(f"late answers (a client missed the frame budget): {doc['late_answers']}")
     return "\n".join(lines)

@@ -8,17 +8,22 @@ budget), so the match runs as fast as the CPU allows and is reproducible from it
 
 A match writes ``result.json`` (score, every referee event, fouls and statistics per team, seed,
 versions, wall time) and ``match.log`` (an SSL log file of every vision and referee packet) to its
-output folder, and each client's output to ``clients/``.
+output folder, and each client's output to ``clients/``. A client that cannot start (its team does
+not load: ``kickoff client`` checks every entry of ``team.toml`` first) stops the match before it
+begins with :class:`ClientsFailed`, which quotes each client's error; every client's fault
+counters (its last line, ``kickoff-client-stats {...}``) go into the result, per robot.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -127,6 +132,13 @@ class MatchResult:
     late_answers: int
     client_exit_codes: dict[str, int | None]
     out_dir: Path | None = None
+    faults: dict[str, dict[str, int]] = field(default_factory=dict)
+    """Robot (``blue-3``) -> its client's fault counters that are not zero (``role.errors``,
+    ``role.over-budget``, ...; see :attr:`framework.client.engine.RobotBrain.stats`), for every
+    client that reported them at exit."""
+    client_errors: dict[str, dict] = field(default_factory=dict)
+    """Robot -> ``{"exit": status, "error": its last error lines, "log": path or None}`` for
+    every client that exited by itself during the match (its robot stood still from then on)."""
 
     @property
     def score(self) -> tuple[int, int]:
@@ -159,9 +171,25 @@ class MatchResult:
                 for team, stats in self.teams.items()},
             "events": self.events,
             "clients": self.client_exit_codes,
+            "client_errors": self.client_errors,
+            "faults": self.faults,
             "versions": {"kickoff": __version__, "python": platform.python_version(),
                          "numpy": numpy.__version__, "pymunk": pymunk.version},
         }
+
+
+class ClientsFailed(RuntimeError):
+    """The match could not begin: client processes exited (or did not connect) while the
+    runner waited for them. The message names each client, its exit status and its error.
+
+    Attributes:
+        failures: robot (``blue-1``) -> ``{"exit": status or None (still running), "error":
+            its last error lines, "log": path of its full output or None}``.
+    """
+
+    def __init__(self, message: str, failures: dict[str, dict]) -> None:
+        super().__init__(message)
+        self.failures = failures
 
 
 def _event_json(event) -> dict:
@@ -249,8 +277,9 @@ def play_match(config: MatchConfig, out_dir: str | Path | None = None,
     """Play one match and, with ``out_dir``, write ``result.json`` and ``match.log`` there.
 
     Raises:
-        RuntimeError: if the clients do not connect in time (an infrastructure error: it says
-            which robots were missing and where their output is).
+        ClientsFailed: (a RuntimeError) a client process exited before the match began (at
+            once, without waiting for the connect timeout), or the clients did not connect in
+            time; the message quotes each client's error and says where its output is.
     """
     out = Path(out_dir) if out_dir is not None else None
     if config.record_clients and out is None:
@@ -268,16 +297,21 @@ def play_match(config: MatchConfig, out_dir: str | Path | None = None,
                                                  sim_config.referee.half_time_break_s, 2.0)))
     sim = Simulator(sim_config, seed=config.seed,
                     log=str(out / "match.log") if out is not None else None)
+    # Without an output folder the clients' output is still captured, for the error messages.
+    folder: contextlib.AbstractContextManager = (
+        contextlib.nullcontext(str(out / "clients")) if out is not None
+        else tempfile.TemporaryDirectory(prefix="kickoff-clients-"))
     try:
-        if config.realtime:
-            return _play_realtime(config, sim, out, progress, observer)
-        return _play_lockstep(config, sim, out, progress, observer)
+        with folder as logs:
+            if config.realtime:
+                return _play_realtime(config, sim, out, Path(logs), progress, observer)
+            return _play_lockstep(config, sim, out, Path(logs), progress, observer)
     finally:
         sim.close()
 
 
 def _start_clients(config: MatchConfig, sim: Simulator, port: int,
-                   out: Path | None) -> dict[str, subprocess.Popen]:
+                   out: Path | None, logs: Path) -> dict[str, subprocess.Popen]:
     clients = {}
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     for team_index, (color, team) in enumerate(((Team.BLUE, config.blue),
@@ -288,25 +322,103 @@ def _start_clients(config: MatchConfig, sim: Simulator, port: int,
                                          _derive_seed(config.seed, team_index * 16 + number))
             if config.record_clients and out is not None:  # play_match checked there is one
                 argv = [*argv, "--record", str(out / "clients" / f"{name}.rec")]
-            log = open(out / "clients" / f"{name}.log", "wb") if out is not None else \
-                subprocess.DEVNULL
-            try:
+            with open(logs / f"{name}.log", "wb") as log:
                 clients[name] = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT,
                                                  env=env)
-                if not config.realtime:
-                    # Set just after the start, so what the client starts later (the grader's
-                    # sandbox, after tens of milliseconds of imports) inherits it.
-                    run_as_batch_work(clients[name].pid)
-            finally:
-                if not isinstance(log, int):  # our file, not DEVNULL
-                    log.close()
+            if not config.realtime:
+                # Set just after the start, so what the client starts later (the grader's
+                # sandbox, after tens of milliseconds of imports) inherits it.
+                run_as_batch_work(clients[name].pid)
     return clients
 
 
-def _stop_clients(clients: dict[str, subprocess.Popen]) -> dict[str, int | None]:
-    for process in clients.values():
+def _client_output(log: Path) -> tuple[str, dict | None]:
+    """A client's error (its last error lines, or "") and its closing counters, from its log."""
+    from framework.client.cli import STATS_PREFIX
+    try:
+        text = log.read_text(encoding="utf-8", errors="replace")
+    except OSError:
+        return "", None
+    stats = None
+    lines = []
+    for line in text.splitlines():
+        if line.startswith(STATS_PREFIX):
+            try:
+                stats = json.loads(line[len(STATS_PREFIX):])
+            except ValueError:
+                pass
+        elif line.strip():
+            lines.append(line.rstrip())
+    # Our own message ("kickoff client: ..."), else the last traceback, else the last lines.
+    start = max(len(lines) - 6, 0)
+    for index in range(len(lines) - 1, -1, -1):
+        if lines[index].startswith("kickoff"):
+            start = index
+            break
+        if lines[index].startswith("Traceback"):
+            start = max(index, len(lines) - 12)
+            break
+    return "\n".join(lines[start:start + 40]), stats
+
+
+def _failure(name: str, code: int | None, logs: Path, out: Path | None) -> dict:
+    error, _ = _client_output(logs / f"{name}.log")
+    return {"exit": code, "error": error,
+            "log": str(logs / f"{name}.log") if out is not None else None}
+
+
+def _clients_failed(config: MatchConfig, clients: dict[str, subprocess.Popen],
+                    connected: set[str], logs: Path, out: Path | None) -> ClientsFailed:
+    """The error for a match whose clients did not all connect: who exited with what error
+    (after waiting up to 2 s for the others of a bad team, which fail the same way), who is
+    still missing."""
+    def waiting() -> list[str]:   # not connected, running, of a team with a client that exited
+        failed = {name.partition("-")[0] for name, process in clients.items()
+                  if process.poll() is not None}
+        return [name for name, process in clients.items() if name not in connected
+                and process.poll() is None and name.partition("-")[0] in failed]
+
+    grace = time.monotonic() + 2.0
+    while time.monotonic() < grace and waiting():
+        time.sleep(0.05)
+    failures = {name: _failure(name, process.poll(), logs, out)
+                for name, process in clients.items() if name not in connected}
+    exited = {name: f for name, f in failures.items() if f["exit"] is not None}
+    missing = sorted(set(failures) - set(exited), key=_robot_order)
+    parts = []
+    if exited:
+        parts.append(f"the match could not begin: {len(exited)} client(s) exited before it "
+                     f"did:")
+        groups: dict[tuple, list[str]] = {}
+        for name in sorted(exited, key=_robot_order):
+            groups.setdefault((exited[name]["exit"], exited[name]["error"]), []).append(name)
+        for (code, error), names in groups.items():
+            parts.append(f"  {', '.join(names)} (exit status {code}):")
+            parts.extend(f"    {line}" for line in (error or "(printed nothing)").splitlines())
+    if missing and not exited:   # beside clients that exited, the others were still starting
+        parts.append(f"{len(missing)} client(s) did not connect within "
+                     f"{config.connect_timeout_s:g} s: {', '.join(missing)}")
+    failures = exited or failures
+    if out is not None:
+        parts.append(f"full output: {logs}/COLOUR-N.log (e.g. "
+                     f"{logs / (sorted(failures, key=_robot_order)[0] + '.log')})")
+    return ClientsFailed("\n".join(parts), failures)
+
+
+def _robot_order(name: str) -> tuple[str, int]:
+    color, _, number = name.partition("-")
+    return color, int(number) if number.isdigit() else 0
+
+
+def _stop_clients(clients: dict[str, subprocess.Popen]) -> tuple[dict[str, int | None],
+                                                                   set[str]]:
+    """Stop the clients; returns their exit statuses and which had already exited."""
+    exited = set()
+    for name, process in clients.items():
         if process.poll() is None:
             process.terminate()
+        else:
+            exited.add(name)
     codes = {}
     deadline = time.monotonic() + 5.0
     for name, process in clients.items():
@@ -316,13 +428,22 @@ def _stop_clients(clients: dict[str, subprocess.Popen]) -> dict[str, int | None]
             process.kill()
             process.wait()
         codes[name] = process.returncode
-    return codes
+    return codes, exited
 
 
 def _finish(config: MatchConfig, sim: Simulator, stats: _Statistics, started: float,
-            late: int, codes: dict, out: Path | None) -> MatchResult:
+            late: int, stopped: tuple[dict, set[str]], out: Path | None,
+            logs: Path) -> MatchResult:
+    codes, exited = stopped
+    faults = {}
+    for name in sorted(codes, key=_robot_order):
+        _, counters = _client_output(logs / f"{name}.log")
+        if counters is not None:
+            faults[name] = dict(counters.get("faults", {}))
+    errors = {name: _failure(name, codes[name], logs, out)
+              for name in sorted(exited, key=_robot_order)}
     result = MatchResult(config, sim.frame, sim.time_s, time.perf_counter() - started,
-                         stats.teams, stats.events, late, codes, out)
+                         stats.teams, stats.events, late, codes, out, faults, errors)
     if out is not None:
         with open(out / "result.json", "w", encoding="utf-8") as handle:
             json.dump(result.to_json(), handle, indent=2)
@@ -330,21 +451,19 @@ def _finish(config: MatchConfig, sim: Simulator, stats: _Statistics, started: fl
     return result
 
 
-def _play_lockstep(config: MatchConfig, sim: Simulator, out: Path | None,
+def _play_lockstep(config: MatchConfig, sim: Simulator, out: Path | None, logs: Path,
                    progress: Callable[[str], None] | None,
                    observer: FrameObserver | None = None) -> MatchResult:
     core = ServerCore(ServerConfig(field=sim.field), start_time=0.0)
     stats = _Statistics(sim)
     with LockstepServer(core, budget_s=config.budget_s) as server:
-        clients = _start_clients(config, sim, server.port, out)
+        clients = _start_clients(config, sim, server.port, out, logs)
         try:
-            if not server.wait_for_clients(len(clients), config.connect_timeout_s):
+            if not server.wait_for_clients(
+                    len(clients), config.connect_timeout_s,
+                    give_up=lambda: any(p.poll() is not None for p in clients.values())):
                 connected = {f"{s.team.value}-{s.number}" for s in core.sessions}
-                missing = sorted(set(clients) - connected)
-                raise RuntimeError(
-                    f"{len(missing)} client(s) did not connect within "
-                    f"{config.connect_timeout_s:g} s: {', '.join(missing)}"
-                    + (f"; see {out / 'clients'}" if out is not None else ""))
+                raise _clients_failed(config, clients, connected, logs, out)
             match = LockstepMatch(sim, server, pipelined=config.pipelined)
             stats.frame(match.warm_up())
             late_warm_up = server.stats.late
@@ -368,8 +487,8 @@ def _play_lockstep(config: MatchConfig, sim: Simulator, out: Path | None,
                 observer(sim, core, last)
             late = server.stats.late - late_warm_up
         finally:
-            codes = _stop_clients(clients)
-    return _finish(config, sim, stats, started, late, codes, out)
+            stopped = _stop_clients(clients)
+    return _finish(config, sim, stats, started, late, stopped, out, logs)
 
 
 def _stage_open(sim: Simulator) -> bool:
@@ -378,7 +497,7 @@ def _stage_open(sim: Simulator) -> bool:
     return referee is not None and referee.stage != "POST_GAME"
 
 
-def _play_realtime(config: MatchConfig, sim: Simulator, out: Path | None,
+def _play_realtime(config: MatchConfig, sim: Simulator, out: Path | None, logs: Path,
                    progress: Callable[[str], None] | None,
                    observer: FrameObserver | None = None) -> MatchResult:
     import asyncio
@@ -410,12 +529,16 @@ def _play_realtime(config: MatchConfig, sim: Simulator, out: Path | None,
             runner.on_frame = on_frame
         sink = UdpSink("127.0.0.1", runner.radio_port)
         server.radio = {Team.BLUE: sink, Team.YELLOW: sink}
-        clients = _start_clients(config, sim, server.client_port, out)
+        clients = _start_clients(config, sim, server.client_port, out, logs)
 
         async def run() -> float:
             server_task = asyncio.create_task(server.run(None))
             deadline = time.monotonic() + config.connect_timeout_s
             while len(core.sessions) < len(clients) and time.monotonic() < deadline:
+                if any(process.poll() is not None for process in clients.values()):
+                    server_task.cancel()
+                    connected = {f"{s.team.value}-{s.number}" for s in core.sessions}
+                    raise _clients_failed(config, clients, connected, logs, out)
                 await asyncio.sleep(0.05)
             began = time.perf_counter()
             await runner.run(config.duration_s)
@@ -424,8 +547,8 @@ def _play_realtime(config: MatchConfig, sim: Simulator, out: Path | None,
 
         started = asyncio.run(run())
     finally:
-        codes = _stop_clients(clients)
+        stopped = _stop_clients(clients)
         if runner is not None:
             runner.close()
         server.close()
-    return _finish(config, sim, stats, started, 0, codes, out)
+    return _finish(config, sim, stats, started, 0, stopped, out, logs)

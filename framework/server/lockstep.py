@@ -132,12 +132,23 @@ class LockstepServer:
         for _, _, outputs in held:
             self._send(outputs)
 
-    def wait_for_clients(self, count: int, timeout_s: float) -> bool:
-        """Serve ``init`` requests until ``count`` clients are connected or the time is up."""
+    def wait_for_clients(self, count: int, timeout_s: float,
+                         give_up: Callable[[], bool] | None = None) -> bool:
+        """Serve ``init`` requests until ``count`` clients are connected or the time is up.
+
+        Args:
+            count: how many clients to wait for.
+            timeout_s: the longest wait, in wall-clock seconds.
+            give_up: asked about every 50 ms; True ends the wait at once (a match runner's
+                client process that has already exited will never connect).
+
+        Returns:
+            True if ``count`` clients are connected; False on the timeout or ``give_up``.
+        """
         deadline = time.monotonic() + timeout_s
         while len(self.core.sessions) < count:
             remaining = deadline - time.monotonic()
-            if remaining <= 0:
+            if remaining <= 0 or (give_up is not None and give_up()):
                 return False
             self._selector.select(min(remaining, 0.05))
             self._drain()
