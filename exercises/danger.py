@@ -1,4 +1,4 @@
-# GENERATED from solutions/danger.py by `kickoff exercises`: do not edit.
+# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.
 """The value of danger and the placement of defenders (seed paper, section 6.3, Eqs. 17-20,
 Table 4, Fig. 19), and the goalkeeper's position.
 

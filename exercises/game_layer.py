@@ -1,4 +1,4 @@
-# GENERATED from solutions/game_layer.py by `kickoff exercises`: do not edit.
+# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.
 """The game layer's state machine (seed paper, section 6.1, Fig. 14), driven by the referee.
 
 Five states, written as strings:
@@ -44,7 +44,7 @@ def next_state(state: str, char: str) -> str:
     if state not in STATES:
         raise ValueError(f"unknown game state {state!r}; the states are {', '.join(STATES)}")
     # YOUR CODE HERE
-    return state
+    return "halt" if char in "HhtT" else "in_play" if char in " s" else "out_of_play"
 
 
 def run(state: str, chars: str) -> list[str]:

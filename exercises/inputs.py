@@ -1,4 +1,4 @@
-# GENERATED from solutions/inputs.py by `kickoff exercises`: do not edit.
+# Given: this file works as it is; read it, use it, change it if you need to.
 """Checks for the points the algorithms receive: they come from the world model, which comes from
 the network, so a NaN or a malformed point is reported with its name instead of producing a
 nonsense path or angle."""

@@ -1,4 +1,4 @@
-# GENERATED from solutions/kicking.py by `kickoff exercises`: do not edit.
+# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.
 """The reflective kick (seed paper, section 6.2, Fig. 17, Eq. 15).
 
 A ball rolls towards our robot. Instead of stopping it first, the robot kicks it on the move: the

@@ -1,4 +1,4 @@
-# GENERATED from solutions/paper_parameters.py by `kickoff exercises`: do not edit.
+# Given: this file works as it is; read it, use it, change it if you need to.
 """Load the parameters of the paper's client algorithms (section 6) from ``paper_parameters.toml``.
 
 Every number of the algorithms lives in that one TOML file, next to the paper's symbol it stands

@@ -1,4 +1,4 @@
-# GENERATED from solutions/planning.py by `kickoff exercises`: do not edit.
+# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.
 """Move to a point while avoiding obstacles: the path planner of the seed paper (section 6.1,
 "Path planning and collision avoidance", Fig. 16), and turning to a point.
 

@@ -1,4 +1,4 @@
-# GENERATED from solutions/role_assignment.py by `kickoff exercises`: do not edit.
+# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.
 """Role assignment (seed paper, section 6.1, Tables 2 and 3, Fig. 15): which role a robot plays.
 
 In "In play" the role comes from the role table, looked up by four conditions of the robot:
@@ -52,14 +52,14 @@ def distance_class(distance_m: float, conditions: Mapping[str, float]) -> str:
     the ball; the thresholds are ``conditions["possessed_m"]``, ``["near_m"]``, ``["middle_m"]``
     (each bound belongs to the nearer class)."""
     # YOUR CODE HERE
-    return ""
+    return "far"
 
 
 def relation(our_distances: Sequence[float], their_distances: Sequence[float],
              near_m: float) -> str:
     """Which team is near the ball, from each team's robots' distances to it (m)."""
     # YOUR CODE HERE
-    return ""
+    return "neither"
 
 
 def rank(number: int, distances: Sequence[tuple[int, float]]) -> int:

@@ -1,10 +1,10 @@
-# GENERATED from solutions/roles.py by `kickoff exercises`: do not edit.
+# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.
 """The reference team's roles (paper Table 3) and the goalkeeper, built on the paper's algorithms.
 
-Every field role obeys the game layer first (:func:`solutions.set_plays.referee_command`: keep
+Every field role obeys the game layer first (:func:`exercises.set_plays.referee_command`: keep
 0.65 m from the ball and walk while the ball is dead or the other team has a set play, take the
 positions of kick-offs and penalties), and only then plays. In "In play" each role does what
-Table 3 says, with the tasks of :mod:`solutions.skills`:
+Table 3 says, with the tasks of :mod:`exercises.skills`:
 
 ====  ==========================================================================================
 AT1   shoots at the goal point with the highest value of safety (Eq. 16); passes with
@@ -25,11 +25,11 @@ GK    on the bisector of the goal mouth seen from the ball (``danger.goalkeeper_
       our defense area -- field players leave that ball alone
 ====  ==========================================================================================
 
-Every robot moves with the path planner of Fig. 16 (:func:`solutions.skills.go_to`), with the
+Every robot moves with the path planner of Fig. 16 (:func:`exercises.skills.go_to`), with the
 other robots and both defense areas as obstacles, so field players never enter a defense area
 (at most one defender -- the goalkeeper -- in ours; no attacker touches the ball in theirs);
 near an area they brake early, turn slowly, and back out of its clearance band when pushed
-(:func:`solutions.skills.brake_before_defense_areas`).
+(:func:`exercises.skills.brake_before_defense_areas`).
 
 Frame: ours, as always: we attack +x (see framework.student).
 
@@ -96,7 +96,7 @@ GOALKEEPER_CLEAR_SPEED_MPS = 0.8
 
 
 def attack_ball(world: World, number: int, params: Kick) -> Command:
-    """Kick the ball at ``params.aim`` (the task :func:`solutions.skills.kick_ball`)."""
+    """Kick the ball at ``params.aim`` (the task :func:`exercises.skills.kick_ball`)."""
     return kick_ball(world, number, params)
 
 
@@ -173,7 +173,7 @@ class _FieldRole(Role):
 
     def ball_is_playable(self, world: World) -> bool:
         """False when the ball is in their defense area (or next to it) or is the goalkeeper's
-        (in ours or within ``KEEPER_BALL_M`` of it, :func:`solutions.skills.goalkeepers_ball`):
+        (in ours or within ``KEEPER_BALL_M`` of it, :func:`exercises.skills.goalkeepers_ball`):
         field players stay out."""
         ball = ball_position(world)
         return not (in_their_defense_area(world, ball) or goalkeepers_ball(world))
@@ -328,7 +328,7 @@ class GoalDefenderRole(_FieldRole):
     """GD, GoalDefender: "to defend the goal outside of the penalty area" (Table 3).
 
     Placed by the value of danger (section 6.3, Eqs. 17-20, Fig. 19,
-    :func:`solutions.danger.place_defenders`): the defenders are every teammate that announced
+    :func:`exercises.danger.place_defenders`): the defenders are every teammate that announced
     the role GD (``world.roles``) and this robot; each computes the same placement and goes to
     its own place. A ball close in front of it is cleared up the field.
     """
@@ -352,9 +352,9 @@ class GoalkeeperRole(Role):
     """GK: keeps the goal (the paper improved its goalkeeper without saying how; our rule).
 
     Stands on the bisector of the goal mouth seen from the ball
-    (:func:`solutions.danger.goalkeeper_position`); when the ball rolls towards our goal it
+    (:func:`exercises.danger.goalkeeper_position`); when the ball rolls towards our goal it
     moves onto the ball's course instead; it comes out to clear a slow ball lying in our
-    defense area or within 0.3 m of it (:func:`solutions.skills.goalkeepers_ball`: the field
+    defense area or within 0.3 m of it (:func:`exercises.skills.goalkeepers_ball`: the field
     players leave that ball alone, a crowd at the edge of our area gives penalties). Outside
     "In play" it keeps the stop distance from the ball, except at their penalty, where it
     waits on the goal line.

@@ -1,4 +1,4 @@
-# GENERATED from solutions/safety.py by `kickoff exercises`: do not edit.
+# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.
 """The value of safety of a ball course (seed paper, section 6.3, Fig. 18, Eq. 16).
 
 A course is a line segment from P (where the ball is kicked) to Q (where it should arrive). For

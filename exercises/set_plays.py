@@ -1,4 +1,4 @@
-# GENERATED from solutions/set_plays.py by `kickoff exercises`: do not edit.
+# Given: this file works as it is; read it, use it, change it if you need to.
 """The game layer's behaviour (paper section 6.1, Fig. 14): what a robot does outside "In play".
 
 :func:`referee_command` is called first by every field role; it returns the command the game
@@ -24,9 +24,9 @@ free kick, ours            the kicker kicks: direct -- shot at the safest goal p
 free kick, theirs          keep 0.65 m from the ball
 =========================  ====================================================================
 
-The kicker touches the ball once, with the kicker armed (:func:`solutions.skills.kick_ball`
+The kicker touches the ball once, with the kicker armed (:func:`exercises.skills.kick_ball`
 drives round the ball to its staging point, never into it), and the role keeps off the ball for
-a moment after a set play it took (:class:`solutions.roles.AttackerRole`): a second touch
+a moment after a set play it took (:class:`exercises.roles.AttackerRole`): a second touch
 before another robot's is the referee's "double touch".
 """
 
@@ -112,7 +112,7 @@ def kicker_wait(world: World, number: int) -> Command:
 class PassAnnouncer(Protocol):
     """What :func:`take_set_play` needs of the kicker's role to announce a pass: the
     :class:`Role`'s ``say_pass`` and a ``ready_to_announce`` (the field roles of
-    :mod:`solutions.roles` have both)."""
+    :mod:`exercises.roles` have both)."""
 
     def say_pass(self, receiver: int, wait_at: Vec2, target: Vec2,
                  wait_s: float = 3.0) -> None: ...

@@ -1,17 +1,17 @@
-# GENERATED from solutions/skills.py by `kickoff exercises`: do not edit.
+# Given: this file works as it is; read it, use it, change it if you need to.
 """The reference team's tasks (paper section 6.1, "task layer"): pure functions
-``task(world, number, params) -> Command`` that the roles of :mod:`solutions.roles` combine.
+``task(world, number, params) -> Command`` that the roles of :mod:`exercises.roles` combine.
 
 * :func:`go_to` -- move to a point while avoiding obstacles: the path planner of Fig. 16
-  (:func:`solutions.planning.plan_path`) with the other robots, the defense areas and, when
+  (:func:`exercises.planning.plan_path`) with the other robots, the defense areas and, when
   asked, the ball as obstacles; then "turn to" a heading.
 * :func:`face_ball` -- turn to the ball.
 * :func:`kick_ball` -- get behind a ball at rest (or slow) on the line through the aim point
   and kick it there, at a speed the referee accepts (:func:`safe_kick_power`).
 * :func:`reflective_kick` -- kick a ball that rolls towards us on to a target without stopping
-  it (section 6.2, Eq. 15, :func:`solutions.kicking.reflective_kick_pose`).
+  it (section 6.2, Eq. 15, :func:`exercises.kicking.reflective_kick_pose`).
 * :func:`best_shot` and :func:`best_pass` -- where to kick: the course with the highest value
-  of safety (Eq. 16, :mod:`solutions.safety`).
+  of safety (Eq. 16, :mod:`exercises.safety`).
 
 Frame: ours, as always (we attack +x, ``framework.student``). The algorithm modules take plain
 ``(x, y)`` tuples "in the global frame"; our frame is as good a frame as any for them, so we hand
@@ -25,6 +25,7 @@ import math
 from dataclasses import dataclass, replace
 
 from framework.student import Command, NoParams, Vec2, World, angle_difference, robot_by_name
+from exercises import turning
 from exercises.kicking import reflective_kick_pose
 from exercises.paper_parameters import planning_parameters, reflective_kick_parameters
 from exercises.planning import NO_PATH, follow_path, inflate_obstacles, plan_path
@@ -259,11 +260,11 @@ def go_to(world: World, number: int, params: GoTo) -> Command:
     2. If the straight line crosses a zone, the robot first walks round it
        (:func:`around_circle`); the point it heads for is an intermediate target.
     3. The other robots are grown so that our robot is a point (:func:`robot_obstacles`); the
-       planner (:func:`solutions.planning.plan_path`) alternates step A (straight to the target
+       planner (:func:`exercises.planning.plan_path`) alternates step A (straight to the target
        or the first obstacle met) and step B (round that obstacle's AABB), drops the waypoints
        the visibility test allows and returns the shortest path found.
     4. We drive towards the path's next waypoint, braking so as to stop at the end
-       (:func:`solutions.planning.follow_path`), and turn to ``params.face_rad``.
+       (:func:`exercises.planning.follow_path`), and turn to ``params.face_rad``.
     """
     me = world.our_robot(number)
     if me is None:
@@ -502,12 +503,16 @@ def ball_position(world: World) -> Vec2:
 
 
 def face_ball(world: World, number: int, params: NoParams = NoParams()) -> Command:
-    """Turn on the spot to face the ball (the paper's "turn to the ball")."""
+    """Turn on the spot to face the ball (the paper's "turn to the ball"): the turn rate is the
+    turning exercise's (:func:`exercises.turning.face_ball`), with this module's gain and
+    largest rate."""
     me = world.our_robot(number)
     if me is None or world.ball is None:
         return Command.stop()
-    return Command(omega_radps=turn_towards(world, number,
-                                            (world.ball.position - me.position).angle))
+    ball = world.ball.position
+    return Command(omega_radps=turning.face_ball(
+        (me.position.x, me.position.y), me.heading_rad, (ball.x, ball.y),
+        gain_per_s=TURN_GAIN_PER_S, max_rate_radps=MAX_TURN_RADPS))
 
 
 # --- kicking -------------------------------------------------------------------------------------
@@ -654,7 +659,7 @@ def reflective_kick(world: World, number: int, params: ReflectiveKick) -> Comman
 
     The contact point is where the ball's course passes us (:func:`ball_coming_to`); Eq. 15,
     ``tan(phi - theta) = e1 v sin(theta) / (e2 v cos(theta) + a)``, solved for theta by Newton's
-    method (:func:`solutions.kicking.reflective_kick_pose`), gives the heading; the robot's
+    method (:func:`exercises.kicking.reflective_kick_pose`), gives the heading; the robot's
     centre stands just behind the contact point along that heading with the kicker armed.
     When Newton finds no solution (the target is too far round) the robot just blocks the ball:
     it stands on the contact point facing the ball, kicker off.
@@ -691,7 +696,7 @@ def shot_obstacles(world: World) -> list[tuple[float, float]]:
 
 def best_shot(world: World, start: Vec2 | None = None) -> CourseChoice:
     """The point of their goal mouth whose course from ``start`` (default: the ball) has the
-    highest value of safety (Eq. 16, :func:`solutions.safety.best_course`)."""
+    highest value of safety (Eq. 16, :func:`exercises.safety.best_course`)."""
     origin = start if start is not None else (world.ball.position if world.ball is not None
                                               else Vec2())
     targets = goal_mouth_targets(world.field, positive_side=True)

@@ -1,4 +1,4 @@
-# GENERATED from solutions/turning.py by `kickoff exercises`: do not edit.
+# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.
 """Turn to the ball (seed paper, section 6.1, task layer: "Turn to the ball").
 
 The paper names "Turn to the ball" as a task of the task layer: given the world, the action is
@@ -9,7 +9,7 @@ error, limited to the largest turn rate the robot is asked for::
     e     = wrap(psi - theta)                              in (-pi, pi]: the short way round
     omega = clamp(K * e, -omega_max, omega_max)            rad/s, counter-clockwise positive
 
-with ``K = 4 /s`` and ``omega_max = 6 rad/s`` (the values ``solutions/skills.py`` uses). Within
+with ``K = 4 /s`` and ``omega_max = 6 rad/s`` (the values ``exercises/skills.py`` uses). Within
 ``tolerance_rad`` of the bearing the robot is facing the ball and the command is 0 (no chatter
 around the target). A ball at the robot's own centre (closer than 1 mm) has no bearing: 0.
 """

@@ -43,7 +43,7 @@ def next_state(state: str, char: str) -> str:
     if state not in STATES:
         raise ValueError(f"unknown game state {state!r}; the states are {', '.join(STATES)}")
     # BEGIN SOLUTION
-    # DEFAULT: return state
+    # DEFAULT: return "halt" if char in "HhtT" else "in_play" if char in " s" else "out_of_play"
     if char in ("H", "h", "t", "T"):
         return "halt"
     if char in ("S", "1", "2", "o", "O", "a", "z", "g", "G"):

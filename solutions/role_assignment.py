@@ -56,6 +56,7 @@ def distance_class(distance_m: float, conditions: Mapping[str, float]) -> str:
     the ball; the thresholds are ``conditions["possessed_m"]``, ``["near_m"]``, ``["middle_m"]``
     (each bound belongs to the nearer class)."""
     # BEGIN SOLUTION
+    # DEFAULT: return "far"
     if distance_m <= conditions["possessed_m"]:
         return "possessed"
     if distance_m <= conditions["near_m"]:
@@ -70,6 +71,7 @@ def relation(our_distances: Sequence[float], their_distances: Sequence[float],
              near_m: float) -> str:
     """Which team is near the ball, from each team's robots' distances to it (m)."""
     # BEGIN SOLUTION
+    # DEFAULT: return "neither"
     ours = any(d <= near_m for d in our_distances)
     theirs = any(d <= near_m for d in their_distances)
     if ours and theirs:

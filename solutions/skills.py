@@ -24,6 +24,7 @@ import math
 from dataclasses import dataclass, replace
 
 from framework.student import Command, NoParams, Vec2, World, angle_difference, robot_by_name
+from solutions import turning
 from solutions.kicking import reflective_kick_pose
 from solutions.paper_parameters import planning_parameters, reflective_kick_parameters
 from solutions.planning import NO_PATH, follow_path, inflate_obstacles, plan_path
@@ -501,12 +502,16 @@ def ball_position(world: World) -> Vec2:
 
 
 def face_ball(world: World, number: int, params: NoParams = NoParams()) -> Command:
-    """Turn on the spot to face the ball (the paper's "turn to the ball")."""
+    """Turn on the spot to face the ball (the paper's "turn to the ball"): the turn rate is the
+    turning exercise's (:func:`solutions.turning.face_ball`), with this module's gain and
+    largest rate."""
     me = world.our_robot(number)
     if me is None or world.ball is None:
         return Command.stop()
-    return Command(omega_radps=turn_towards(world, number,
-                                            (world.ball.position - me.position).angle))
+    ball = world.ball.position
+    return Command(omega_radps=turning.face_ball(
+        (me.position.x, me.position.y), me.heading_rad, (ball.x, ball.y),
+        gain_per_s=TURN_GAIN_PER_S, max_rate_radps=MAX_TURN_RADPS))
 
 
 # --- kicking -------------------------------------------------------------------------------------

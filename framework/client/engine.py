@@ -5,16 +5,21 @@ each ``see`` with exactly one ``com`` plus any ``say`` the role asked for:
 
 1. the communication layer's messages become a :class:`~framework.client.world.World` (our
    frame, SI units) in :class:`~framework.client.world.WorldModel`;
-2. the game layer (:mod:`framework.client.game`) follows the referee;
-3. the role layer (:mod:`framework.client.role_table`) picks this robot's role symbol, with
-   hysteresis (it remembers last frame's conditions in a ``RoleMemory``), and the team's class
-   for it is made once and kept;
+2. the game layer (:mod:`framework.client.game`) follows the referee, by the team's own
+   ``next_state`` (``[game]`` of its ``team.toml``);
+3. the role layer (:mod:`framework.client.role_table`) picks this robot's role symbol from the
+   team's own four conditions (``[role_table]``), with hysteresis (it remembers last frame's
+   conditions in a ``RoleMemory``), and the team's class for it is made once and kept;
 4. the role's ``tick`` (which uses tasks) gives a :class:`~framework.client.world.Command`.
 
 A role that raises, or returns something that is not a valid command, never stops the client:
 the robot stands still for that frame and the fault is logged (the first few times, with the
 place it happened) and counted in :attr:`RobotBrain.stats`. In "Halt", and while the robot
-itself is not seen, the robot is stopped without asking the role.
+itself is not seen, the robot is stopped without asking the role. The team's game layer and
+role conditions are student code too: a wrong answer or an exception is counted
+(``game.faults``, ``conditions.faults``), logged once with the fix, and replaced (the game state
+is kept; the condition takes the simple stand-in's value); over the CPU budget, the state and
+the role are kept for that frame.
 
 Every fault is logged with its kind, ``(fault: LABEL, seen N time(s))``, LABEL one of
 :data:`FAULT_LABELS` (the grader's labels): ``crash`` (an exception, or a role class that cannot
@@ -33,13 +38,16 @@ import signal
 import sys
 import threading
 import traceback
+from collections.abc import Callable
 from dataclasses import replace
+from typing import TypeVar
 
 import numpy as np
 
 from framework.client.contracts import Role
 from framework.client.game import GameConfig, GameLayer, GameState
 from framework.client.role_table import (
+    ConditionCaller,
     Distance,
     Relation,
     RoleConditions,
@@ -73,6 +81,7 @@ _STATES = list(GameState)
 _RELATIONS = list(Relation)
 _DISTANCES = list(Distance)
 REPORTS_PER_FAULT = 3
+T = TypeVar("T")
 
 DEFAULT_TICK_BUDGET_S = 0.05
 """CPU time a role may spend on one frame (its ``tick`` and hooks) before it is interrupted and
@@ -257,7 +266,11 @@ class RobotBrain:
         self.number = number
         self.table = table or role_table()
         self.model = WorldModel(color, field or field_by_name(), defend_positive)
-        self.game = GameLayer(color, game_config)
+        self.game = GameLayer(color, game_config, team.next_state,
+                              lambda message: self._team_fault("game", message))
+        self.conditions_caller = ConditionCaller(
+            team.role_functions, self.table.config,
+            lambda message: self._team_fault("conditions", message))
         self._seed = np.random.SeedSequence([seed, 0 if color is Team.BLUE else 1, number])
         self.roles: dict[str, Role] = {}
         self.broken_roles: dict[str, str] = {}
@@ -300,7 +313,8 @@ class RobotBrain:
             ball = None
             if self.world is not None and self.world.ball is not None:
                 ball = tuple(self.world.ball.position)
-            self.game.on_referee(char, hear.time_s, ball)
+            self._team_code("game", "next_state",
+                            lambda: self.game.on_referee(char, hear.time_s, ball))
             if char in SECOND_HALF_CHARS:
                 self.model.change_ends()
             self._events.append(("referee", char))
@@ -359,10 +373,13 @@ class RobotBrain:
             return self.role  # keep the role while the ball is hidden
         ball_position = world.ball.position if world.ball is not None else world.our_goal
         ours = {robot.number: robot.position for robot in world.our_robots}
-        symbol, self.conditions, memory = assign_role_with_memory(
+        assigned = self._team_code("conditions", "role conditions", lambda: assign_role_with_memory(
             self.number, world.game.state is GameState.IN_PLAY, ball_position, ours,
             [robot.position for robot in world.their_robots], world.field.length_m, self.table,
-            self.team.goalkeeper, self.role_memory)
+            self.team.goalkeeper, self.role_memory, self.conditions_caller))
+        if assigned is None:  # over the CPU budget: keep the role (rank 0's before the first)
+            return self.role or self.table.role_by_rank(0)
+        symbol, self.conditions, memory = assigned
         if world.ball is not None:  # a guessed ball (none seen yet) is not remembered
             self.role_memory = memory
         if symbol != self.role:
@@ -402,6 +419,36 @@ class RobotBrain:
         return role
 
     # --- calling student code safely ----------------------------------------------------------
+
+    def _team_fault(self, kind: str, message: str) -> None:
+        """A wrong answer of the team's game layer or role conditions: counted, logged once."""
+        self.stats[f"{kind}.faults"] += 1
+        self._faults[kind] += 1
+        if self._faults[kind] == 1:
+            log.warning("robot %s %d: %s (fault: crash, seen 1 time(s); later ones are counted "
+                        "in the stats as %s.faults)", self.color.value, self.number, message,
+                        kind)
+
+    def _team_code(self, kind: str, what: str, call: Callable[[], T]) -> T | None:
+        """Run the framework's code that calls the team's functions ``what`` under the CPU
+        budget and the rule watch; None if it was stopped (counted and logged once)."""
+        try:
+            with self._guard():
+                return call()
+        except TickBudgetExceeded:
+            self._student_code.leave()
+            problem = (f"used more than its {(self.tick_budget_s or 0.0) * 1e3:.0f} ms of CPU "
+                       f"time", "timeout")
+        except RoleRuleViolation as error:
+            problem = (f"{error}", "rule violation")
+        self.stats[f"{kind}.faults"] += 1
+        self._faults[kind] += 1
+        if self._faults[kind] == 1:
+            log.warning("robot %s %d: the team's %s %s; this frame keeps the last state and "
+                        "role (fault: %s, seen 1 time(s); later ones are counted in the stats "
+                        "as %s.faults)", self.color.value, self.number, what, problem[0],
+                        problem[1], kind)
+        return None
 
     def _report(self, role: Role, what: str, error: BaseException | None, detail: str,
                 label: str = "crash") -> None:

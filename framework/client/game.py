@@ -11,30 +11,34 @@ state              meaning for the robots
 ``IN_PLAY``        the game runs: roles come from the role table
 =================  ===========================================================================
 
-Every legacy referee character has a transition, listed in :data:`TRANSITIONS` and in the table
-of ``docs/client.md`` (a test holds the two together). Besides the referee, one thing moves the
-game on: in ``SET_PLAY`` the ball is in play once it has moved :attr:`GameConfig.ball_moved_m`
-from where it lay when the set play began, or :attr:`GameConfig.set_play_timeout_s` after it
-began (the rules' 10 s: the referee would give a force start anyway).
+Which state each legacy referee character leads to is the team's own game layer (the game-layer
+exercise, ``solutions/game_layer.py``; the table of ``docs/client.md`` is its specification),
+named in ``[game]`` of the team's ``team.toml`` and called here. A team without one gets
+:func:`simple_game_state`, a deliberately crude stand-in. Besides the referee, one thing moves
+the game on, whatever the team's layer: in ``SET_PLAY`` the ball is in play once it has moved
+:attr:`GameConfig.ball_moved_m` from where it lay when the set play began, or
+:attr:`GameConfig.set_play_timeout_s` after it began (the rules' 10 s: the referee would give a
+force start anyway).
 
 The layer is a plain state machine: feed it characters (:meth:`GameLayer.on_referee`) and the
 ball (:meth:`GameLayer.on_ball`), read :attr:`GameLayer.info`.
+Which set play is prepared or taken (a kick-off, a penalty, a free kick; ours or theirs) comes
+from the character itself (:attr:`framework.protocol.referee.LegacyCommand.set_play`), while the
+team's layer says the state is ``PRE_SET_PLAY`` or ``SET_PLAY``.
 """
 
 from __future__ import annotations
 
 import enum
 import math
-from collections.abc import Mapping
+from collections.abc import Callable
 from dataclasses import dataclass, replace
-from dataclasses import field as dataclass_field
-from types import MappingProxyType
 
 from framework.protocol.referee import LEGACY_COMMANDS
 from framework.world.state import Team
 
-__all__ = ["GameConfig", "GameInfo", "GameLayer", "GameState", "SetPlay", "TRANSITIONS",
-           "next_state"]
+__all__ = ["GameConfig", "GameInfo", "GameLayer", "GameState", "NextState", "STATE_NAMES",
+           "SetPlay", "simple_game_state"]
 
 
 class GameState(enum.Enum):
@@ -104,103 +108,91 @@ class GameInfo:
         return self.set_play is not SetPlay.NONE and self.set_play_ours is False
 
 
-@dataclass(frozen=True)
-class Transition:
-    """What one referee character does: the new state for each current state, and the set play.
+NextState = Callable[[str, str], str]
+"""A team's game layer: ``next_state(state, char) -> state``, the states written as the
+:class:`GameState` values (``"halt"``, ``"out_of_play"``, ...) and ``char`` a legacy referee
+character (the game-layer exercise's signature, ``solutions/game_layer.py``)."""
 
-    ``targets`` maps a current state to the next; a state not listed goes to ``default``
-    (``None``: stay). ``set_play`` is the set play the character announces (None: keep the
-    current one if the state is kept, clear it otherwise).
+STATE_NAMES = tuple(state.value for state in GameState)
+
+
+def simple_game_state(state: str, char: str) -> str:
+    """The framework's stand-in game layer, for a team whose ``team.toml`` has no ``[game]``.
+
+    Deliberately crude, and *not* the game-layer exercise: halt (``H``), half time (``h``) and
+    the timeouts (``t``, ``T``) stand the robots still, a normal or force start (``" "``,
+    ``"s"``) plays on, and every other character means "out of play" (keep away from the ball).
+    It never visits ``"pre_set_play"`` or ``"set_play"``: such a team walks to no kick-off
+    position and takes no set play. The exercise's checks reject it.
     """
-
-    default: GameState | None
-    targets: Mapping[GameState, GameState] = dataclass_field(
-        default_factory=lambda: MappingProxyType({}))
-    set_play: SetPlay | None = None
-    note: str = ""
-
-
-_S = GameState
-_STAY = None
-_TEAMLESS = {
-    "H": Transition(_S.HALT, note="halt: stop at once"),
-    "S": Transition(_S.OUT_OF_PLAY, note="stop: keep 0.5 m from the ball"),
-    " ": Transition(_S.IN_PLAY, MappingProxyType({_S.PRE_SET_PLAY: _S.SET_PLAY,
-                                                  _S.SET_PLAY: _S.SET_PLAY}),
-                    note="normal start: the prepared kick-off or penalty may be taken; without "
-                         "one, play on"),
-    "s": Transition(_S.IN_PLAY, note="force start: the ball is free for both teams"),
-    "1": Transition(_S.OUT_OF_PLAY, note="first half: a kick-off will be prepared"),
-    "2": Transition(_S.OUT_OF_PLAY, note="second half (the teams change ends)"),
-    "o": Transition(_S.OUT_OF_PLAY, note="first overtime half"),
-    "O": Transition(_S.OUT_OF_PLAY, note="second overtime half (the teams change ends)"),
-    "a": Transition(_S.OUT_OF_PLAY, note="penalty shoot-out begins"),
-    "h": Transition(_S.HALT, note="half time: stand still"),
-    "z": Transition(_S.OUT_OF_PLAY, note="timeout end: a stop follows"),
-    "c": Transition(_STAY, MappingProxyType({_S.HALT: _S.OUT_OF_PLAY}),
-                    note="cancel: a timeout in progress ends; otherwise nothing changes"),
-}
-_PER_TEAM = {
-    "k": Transition(_S.PRE_SET_PLAY, set_play=SetPlay.KICKOFF, note="kick-off: take positions"),
-    "p": Transition(_S.PRE_SET_PLAY, set_play=SetPlay.PENALTY, note="penalty: take positions"),
-    "f": Transition(_S.SET_PLAY, set_play=SetPlay.DIRECT_FREE_KICK,
-                    note="direct free kick: may be taken at once"),
-    "i": Transition(_S.SET_PLAY, set_play=SetPlay.INDIRECT_FREE_KICK,
-                    note="indirect free kick: may be taken at once"),
-    "t": Transition(_S.HALT, note="timeout: stand still (people may handle the robots)"),
-    "g": Transition(_S.OUT_OF_PLAY, note="goal: the ball is dead; the score changes"),
-    "d": Transition(_STAY, note="cancel goal: the score changes back"),
-    "y": Transition(_STAY, note="yellow card: no change of state"),
-    "r": Transition(_STAY, note="red card: no change of state"),
-}
-TRANSITIONS: Mapping[str, Transition] = MappingProxyType(
-    {**_TEAMLESS, **_PER_TEAM, **{char.upper(): rule for char, rule in _PER_TEAM.items()}})
-"""Referee character -> :class:`Transition`, one entry for each of
-:data:`framework.protocol.referee.LEGACY_COMMANDS` (lower case: yellow's, upper case: blue's)."""
-
-if set(TRANSITIONS) != set(LEGACY_COMMANDS):  # pragma: no cover - a programming error
-    raise RuntimeError("the game layer must give every legacy referee character a transition")
-
-
-def next_state(state: GameState, char: str) -> GameState:
-    """The state after referee character ``char`` arrives in ``state`` (Fig. 14).
-
-    Raises:
-        KeyError: ``char`` is not a legacy referee character.
-    """
-    rule = TRANSITIONS[char]
-    target = rule.targets.get(state, rule.default)
-    return state if target is None else target
+    if char in ("H", "h", "t", "T"):
+        return GameState.HALT.value
+    if char in (" ", "s"):
+        return GameState.IN_PLAY.value
+    return GameState.OUT_OF_PLAY.value
 
 
 class GameLayer:
     """The game layer's state machine for one robot's client.
 
+    The mechanism is the framework's: which set play a character announces (the legacy command
+    table, :data:`framework.protocol.referee.LEGACY_COMMANDS`), whose it is, the score, and
+    "In play" once a set play's ball has moved. *Which state* a referee character leads to is
+    the team's: ``next_state`` (``[game]`` of its ``team.toml``), called with and returning the
+    state as a string. A ``next_state`` that raises or returns something that is not a state
+    name changes nothing (the state is kept); each time, ``on_fault`` is called with a message
+    that says what went wrong and how to fix it, and :attr:`faults` counts it.
+
     Args:
         team: our colour (decides whose set play a character announces).
         config: when a set play becomes "In play" by itself.
+        next_state: the team's game layer (default :func:`simple_game_state`).
+        on_fault: told about each faulty answer of ``next_state``.
     """
 
-    def __init__(self, team: Team, config: GameConfig | None = None) -> None:
+    def __init__(self, team: Team, config: GameConfig | None = None,
+                 next_state: NextState | None = None,
+                 on_fault: Callable[[str], None] | None = None) -> None:
         self.team = team
         self.config = config or GameConfig()
         self.info = GameInfo()
+        self.next_state: NextState = next_state or simple_game_state
+        self.on_fault = on_fault
         self._set_play_ball: tuple[float, float] | None = None
         self.unknown_commands = 0
+        self.faults = 0
+
+    def _next(self, state: GameState, char: str) -> GameState:
+        """The team's next state, or ``state`` if its ``next_state`` fails."""
+        name = getattr(self.next_state, "__qualname__", repr(self.next_state))
+        try:
+            answer = self.next_state(state.value, char)
+        except Exception as error:
+            problem = f"raised {type(error).__name__}: {error}"
+        else:
+            if isinstance(answer, str) and answer in STATE_NAMES:
+                return GameState(answer)
+            problem = f"returned {answer!r}, which is not one of {', '.join(STATE_NAMES)}"
+        self.faults += 1
+        if self.on_fault is not None:
+            self.on_fault(f"the game layer's {name}({state.value!r}, {char!r}) {problem}; the "
+                          f"robots stay in {state.value!r}. Fix next_state so that it returns "
+                          f"a state name for every referee character (docs/client.md)")
+        return state
 
     def on_referee(self, char: str, time_s: float,
                    ball: tuple[float, float] | None = None) -> GameInfo:
         """A referee character arrived at server time ``time_s``; ``ball`` is where it lies (m).
 
-        An unknown character is counted in :attr:`unknown_commands` and changes nothing.
+        An unknown character is counted in :attr:`unknown_commands` and changes nothing (the
+        team's ``next_state`` is not asked).
         """
-        rule = TRANSITIONS.get(char)
-        if rule is None:
+        command = LEGACY_COMMANDS.get(char)
+        if command is None:
             self.unknown_commands += 1
             return self.info
         info = self.info
-        state = next_state(info.state, char)
-        command = LEGACY_COMMANDS[char]
+        state = self._next(info.state, char)
         ours = None if command.team is None else command.team is self.team
         our_score, their_score = info.our_score, info.their_score
         if char in "gG":
@@ -209,16 +201,16 @@ class GameLayer:
         elif char in "dD":
             our_score, their_score = (max(0, our_score - 1), their_score) if ours else (
                 our_score, max(0, their_score - 1))
-        if rule.set_play is not None:
-            set_play, set_play_ours = rule.set_play, ours
-        elif state in (GameState.SET_PLAY, GameState.PRE_SET_PLAY) and state is info.state:
-            set_play, set_play_ours = info.set_play, info.set_play_ours
-        elif state is GameState.SET_PLAY:  # " " after PRE_SET_PLAY keeps the prepared set play
-            set_play, set_play_ours = info.set_play, info.set_play_ours
-        else:
+        announced = SetPlay(command.set_play) if command.set_play is not None else None
+        set_states = (GameState.SET_PLAY, GameState.PRE_SET_PLAY)
+        if state not in set_states:
             set_play, set_play_ours = SetPlay.NONE, None
+        elif announced is not None:
+            set_play, set_play_ours = announced, ours
+        else:  # e.g. " " after PRE_SET_PLAY keeps the prepared set play
+            set_play, set_play_ours = info.set_play, info.set_play_ours
         if state is GameState.SET_PLAY and (info.state is not GameState.SET_PLAY
-                                            or rule.set_play is not None):
+                                            or announced is not None):
             self._set_play_ball = ball
         since = time_s if state is not info.state else info.since_s
         self.info = GameInfo(state, set_play, set_play_ours, char, since, our_score, their_score)

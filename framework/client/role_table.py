@@ -32,18 +32,19 @@ import difflib
 import enum
 import math
 import tomllib
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import cache, cached_property
 from pathlib import Path
+from types import MappingProxyType
 
 from framework.client.geometry import Vec2
 
-__all__ = ["AREAS", "Distance", "Relation", "RoleConditions", "RoleMemory", "RoleTable",
-           "RoleTableConfig", "assign_role", "assign_role_with_memory", "ball_area",
-           "conditions_for", "distance_class", "kept_ball_area", "kept_distance_class",
-           "kept_near", "load_role_table", "rank_of", "ranking", "relation_of",
-           "remembered_conditions", "role_table"]
+__all__ = ["AREAS", "SIMPLE_CONDITIONS", "ConditionCaller", "Distance", "Relation",
+           "RoleConditions", "RoleFunctions", "RoleMemory", "RoleTable", "RoleTableConfig",
+           "assign_role", "assign_role_with_memory", "kept_ball_area", "kept_distance_class",
+           "load_role_table", "ranking", "remembered_conditions", "role_table", "simple_area",
+           "simple_distance_class", "simple_rank", "simple_relation"]
 
 TABLE_FILE = Path(__file__).with_name("role_table.toml")
 GOALKEEPER = "GK"
@@ -286,73 +287,170 @@ def role_table() -> RoleTable:
     return load_role_table()
 
 
-# --- the four conditions --------------------------------------------------------------------
+# --- the four conditions: the team's functions -------------------------------------------
 
-def distance_class(distance_m: float, config: RoleTableConfig) -> Distance:
-    """The distance class of a robot ``distance_m`` from the ball."""
-    if distance_m <= config.possessed_m:
-        return Distance.POSSESSED
-    if distance_m <= config.near_m:
-        return Distance.NEAR
-    if distance_m <= config.middle_m:
-        return Distance.MIDDLE
-    return Distance.FAR
-
-
-def ball_area(ball_x_m: float, field_length_m: float, config: RoleTableConfig) -> int:
-    """The area 0-5 (Fig. 15) of a ball at ``ball_x_m`` in our frame (we attack +x)."""
-    fraction = (ball_x_m + field_length_m / 2.0) / field_length_m  # 0 at our goal line
-    for area, end in enumerate(config.area_ends):
-        if fraction < end:
-            return area
-    return len(config.area_ends)
+BallArea = Callable[[float, float, Sequence[float]], int]
+"""``ball_area(ball_x_m, field_length_m, area_ends) -> area 0-5``."""
+DistanceClassOf = Callable[[float, Mapping[str, float]], str]
+"""``distance_class(distance_m, conditions) -> "possessed" | "near" | "middle" | "far"``;
+``conditions`` holds ``possessed_m``, ``near_m`` and ``middle_m``."""
+RelationOf = Callable[[Sequence[float], Sequence[float], float], str]
+"""``relation(our_distances, their_distances, near_m) -> "neither" | "ours" | "theirs" |
+"both"``."""
+RankOf = Callable[[int, Sequence[tuple[int, float]]], int]
+"""``rank(number, distances) -> 0, 1, ...``; ``distances`` are (RoboNum, metres) pairs."""
 
 
-def relation_of(our_distances: Iterable[float], their_distances: Iterable[float],
-                config: RoleTableConfig) -> Relation:
-    """Which team is near the ball, given each team's robots' distances to it (m)."""
-    ours = any(d <= config.near_m for d in our_distances)
-    theirs = any(d <= config.near_m for d in their_distances)
-    return _RELATIONS[(ours, theirs)]
+def simple_area(ball_x_m: float, field_length_m: float, area_ends: Sequence[float]) -> int:
+    """The framework's stand-in for a team without ``[role_table] ball_area``: always area 0.
+    Deliberately not the role-assignment exercise (its checks reject it)."""
+    return 0
 
 
-_RELATIONS = {(False, False): Relation.NEITHER, (True, False): Relation.OURS,
-              (False, True): Relation.THEIRS, (True, True): Relation.BOTH}
-"""(our team near, their team near) -> the relation."""
+def simple_distance_class(distance_m: float, conditions: Mapping[str, float]) -> str:
+    """Stand-in for ``distance_class``: every robot is ``"far"`` from the ball."""
+    return Distance.FAR.value
 
 
-def rank_of(number: int, distances: Mapping[int, float]) -> int:
-    """Rank of robot ``number`` among ``distances`` (RoboNum -> distance to the ball, m).
+def simple_relation(our_distances: Sequence[float], their_distances: Sequence[float],
+                    near_m: float) -> str:
+    """Stand-in for ``relation``: ``"neither"`` team is near the ball."""
+    return Relation.NEITHER.value
 
-    Rank 0 is the nearest; a tie goes to the lower RoboNum, so that every client of the team
-    computes the same ranks.
+
+def simple_rank(number: int, distances: Sequence[tuple[int, float]]) -> int:
+    """Stand-in for ``rank``: every field player has rank 0 (so all play the same role)."""
+    return 0
+
+
+@dataclass(frozen=True)
+class RoleFunctions:
+    """A team's four conditions: the role-assignment exercise's functions
+    (``solutions/role_assignment.py``), plain numbers in and out, named in ``[role_table]`` of
+    its ``team.toml``. The defaults are the framework's deliberately simple stand-ins."""
+
+    ball_area: BallArea = simple_area
+    distance_class: DistanceClassOf = simple_distance_class
+    relation: RelationOf = simple_relation
+    rank: RankOf = simple_rank
+
+
+SIMPLE_CONDITIONS = RoleFunctions()
+"""What a team without a ``[role_table]`` section gets: every field player rank 0, far from the
+ball, neither team near, the ball in area 0."""
+
+_FIXES = {
+    "ball_area": "return an area 0-5 for every ball position",
+    "distance_class": "return one of 'possessed', 'near', 'middle', 'far'",
+    "relation": "return one of 'neither', 'ours', 'theirs', 'both'",
+    "rank": "return a whole number from 0 to one less than the number of robots given",
+}
+
+
+class ConditionCaller:
+    """Calls a team's :class:`RoleFunctions` with plain data and checks each answer.
+
+    An answer that raises or is not a value of its kind is counted in :attr:`faults`, reported
+    to ``on_fault`` (a message with the fix) and replaced by the simple stand-in's value (rank 0,
+    far, neither, area 0), so that a wrong function never stops the client.
     """
-    mine = (distances[number], number)
-    return sum(1 for other, d in distances.items() if (d, other) < mine)
+
+    def __init__(self, functions: RoleFunctions, config: RoleTableConfig,
+                 on_fault: Callable[[str], None] | None = None) -> None:
+        self.functions = functions
+        self.config = config
+        self.on_fault = on_fault
+        self.faults = 0
+        self.thresholds: Mapping[str, float] = MappingProxyType({
+            "possessed_m": config.possessed_m, "near_m": config.near_m,
+            "middle_m": config.middle_m})
+
+    def _fault(self, what: str, call: str, problem: str) -> None:
+        self.faults += 1
+        if self.on_fault is not None:
+            function = getattr(self.functions, what)
+            name = getattr(function, "__qualname__", what)
+            self.on_fault(f"the role condition {name}({call}) {problem}; the robot takes the "
+                          f"simple stand-in's value this frame. Fix {what} so that it "
+                          f"{_FIXES[what]} (docs/algorithms/role-assignment.md)")
+
+    def _call(self, what: str, call: str, *args: object) -> object:
+        try:
+            return getattr(self.functions, what)(*args)
+        except Exception as error:
+            self._fault(what, call, f"raised {type(error).__name__}: {error}")
+            return None
+
+    def area(self, ball_x_m: float, field_length_m: float) -> int:
+        """The ball's area by the team's ``ball_area``."""
+        call = f"{ball_x_m:.3f}, {field_length_m}, {list(self.config.area_ends)}"
+        answer = self._call("ball_area", call, ball_x_m, field_length_m, self.config.area_ends)
+        if isinstance(answer, int) and not isinstance(answer, bool) and answer in AREAS:
+            return answer
+        if answer is not None:
+            self._fault("ball_area", call, f"returned {answer!r}, not an area 0-5")
+        return 0
+
+    def distance(self, distance_m: float) -> Distance:
+        """The robot's distance class by the team's ``distance_class``."""
+        call = f"{distance_m:.3f}, {dict(self.thresholds)}"
+        answer = self._call("distance_class", call, distance_m, self.thresholds)
+        if isinstance(answer, str) and answer in _DISTANCE_NAMES:
+            return Distance(answer)
+        if answer is not None:
+            self._fault("distance_class", call, f"returned {answer!r}")
+        return Distance.FAR
+
+    def relation(self, our_distances: Sequence[float], their_distances: Sequence[float],
+                 near_m: float) -> Relation:
+        """Which team is near the ball by the team's ``relation``."""
+        call = f"{len(our_distances)} of ours, {len(their_distances)} of theirs, {near_m:.3f}"
+        answer = self._call("relation", call, tuple(our_distances), tuple(their_distances),
+                            near_m)
+        if isinstance(answer, str) and answer in _RELATION_NAMES:
+            return Relation(answer)
+        if answer is not None:
+            self._fault("relation", call, f"returned {answer!r}")
+        return Relation.NEITHER
+
+    def rank(self, number: int, distances: Sequence[tuple[int, float]]) -> int:
+        """The rank of robot ``number`` among ``distances`` by the team's ``rank``."""
+        pairs = tuple(distances)
+        call = f"{number}, {[(n, round(d, 3)) for n, d in pairs]}"
+        answer = self._call("rank", call, number, pairs)
+        if isinstance(answer, int) and not isinstance(answer, bool) and (
+                0 <= answer < len(pairs)):
+            return answer
+        if answer is not None:
+            self._fault("rank", call, f"returned {answer!r}, not a rank 0-{len(pairs) - 1}")
+        return 0
+
+
+_DISTANCE_NAMES = frozenset(d.value for d in Distance)
+_RELATION_NAMES = frozenset(r.value for r in Relation)
 
 
 # --- the four conditions with hysteresis ----------------------------------------------------
 
-def ranking(distances: Mapping[int, float], previous: Iterable[int] = (),
-            margin_m: float = 0.0) -> tuple[int, ...]:
-    """The RoboNums of ``distances`` (RoboNum -> distance to the ball, m), nearest first.
+def ranking(distances: Mapping[int, float], fresh: Mapping[int, int],
+            previous: Iterable[int] = (), margin_m: float = 0.0) -> tuple[int, ...]:
+    """The RoboNums of ``distances`` (RoboNum -> distance to the ball, m) in the order of the
+    team's ranks ``fresh`` (RoboNum -> its rank this frame), with hysteresis.
 
-    Without a ``previous`` order: sorted by distance, a tie going to the lower RoboNum (as
-    :func:`rank_of`). With one: the robots keep their previous order unless one is nearer than
-    the robot ahead of it by more than ``margin_m``; robots new to the ranking are placed by
-    distance alone. (Adjacent swaps until none is due: each swap makes the sum of place x
-    distance grow, by more than the margin for two ranked robots, so it ends.)
+    Without a ``previous`` order: by ``fresh`` rank (a tie to the lower RoboNum). With one: the
+    robots keep their previous order unless the team's ranks put one ahead of the robot in front
+    of it *and* it is nearer to the ball by more than ``margin_m``; robots new to the ranking go
+    by their rank alone. (Adjacent swaps until none is due, at most n^2 + 1 passes.)
     """
     known = [n for n in dict.fromkeys(previous) if n in distances]
     kept = set(known)
-    order = known + sorted((n for n in distances if n not in kept),
-                           key=lambda n: (distances[n], n))
+    order = known + sorted((n for n in distances if n not in kept), key=lambda n: (fresh[n], n))
 
     def before(a: int, b: int) -> bool:
         """True if ``a`` must go ahead of ``b``, which is ahead of it now."""
-        if a in kept and b in kept:
-            return distances[a] + margin_m < distances[b]
-        return (distances[a], a) < (distances[b], b)
+        if not fresh[a] < fresh[b]:
+            return False
+        return not (a in kept and b in kept) or distances[a] + margin_m < distances[b]
 
     for _ in range(len(order) ** 2 + 1):
         swapped = False
@@ -365,11 +463,11 @@ def ranking(distances: Mapping[int, float], previous: Iterable[int] = (),
     return tuple(order)
 
 
-def kept_distance_class(distance_m: float, config: RoleTableConfig,
-                        previous: Distance | None) -> Distance:
-    """The distance class, with hysteresis: ``previous`` is kept while the distance is not past
-    either of its boundaries by that boundary's margin (``class_margins_m``)."""
-    fresh = distance_class(distance_m, config)
+def kept_distance_class(distance_m: float, config: RoleTableConfig, previous: Distance | None,
+                        fresh: Distance) -> Distance:
+    """The distance class, with hysteresis: the team's ``fresh`` class, except that
+    ``previous`` is kept while the distance is not past either of its boundaries by that
+    boundary's margin (``class_margins_m``)."""
     if previous is None or previous is fresh:
         return fresh
     index = list(Distance).index(previous)
@@ -380,10 +478,9 @@ def kept_distance_class(distance_m: float, config: RoleTableConfig,
 
 
 def kept_ball_area(ball_x_m: float, field_length_m: float, config: RoleTableConfig,
-                   previous: int | None) -> int:
-    """The ball's area, with hysteresis: ``previous`` is kept while the ball is not past
-    either of its ends by ``area_margin_m``."""
-    fresh = ball_area(ball_x_m, field_length_m, config)
+                   previous: int | None, fresh: int) -> int:
+    """The ball's area, with hysteresis: the team's ``fresh`` area, except that ``previous`` is
+    kept while the ball is not past either of its ends by ``area_margin_m``."""
     if previous is None or previous == fresh:
         return fresh
     fraction = (ball_x_m + field_length_m / 2.0) / field_length_m
@@ -394,47 +491,22 @@ def kept_ball_area(ball_x_m: float, field_length_m: float, config: RoleTableConf
     return previous if above_start and below_end else fresh
 
 
-def kept_near(distances: Iterable[float], config: RoleTableConfig,
-              previous: bool | None) -> bool:
-    """Whether a team is near the ball (one robot within ``near_m``), with hysteresis: a team
-    that was near stays near until all its robots are beyond ``near_m`` + the margin; a team
-    that was not becomes near once one is within ``near_m`` - the margin."""
-    nearest = min(distances, default=math.inf)
+def _near_shift(previous: bool | None, margin_m: float) -> float:
+    """How much farther (m) than ``near_m`` a team counts as near, with hysteresis: a team that
+    was near stays near until all its robots are beyond ``near_m`` + the margin; one that was
+    not becomes near once one is within ``near_m`` - the margin."""
     if previous is None:
-        return nearest <= config.near_m
-    margin = config.class_margins_m[1]
-    return nearest <= config.near_m + (margin if previous else -margin)
+        return 0.0
+    return margin_m if previous else -margin_m
 
 
 def remembered_conditions(number: int, ball: Vec2, our_positions: Mapping[int, Vec2],
                           their_positions: Iterable[Vec2], field_length_m: float,
-                          config: RoleTableConfig, goalkeeper: int | None = None,
+                          conditions: ConditionCaller, goalkeeper: int | None = None,
                           memory: RoleMemory = RoleMemory()
                           ) -> tuple[RoleConditions, RoleMemory]:
-    """The four conditions of robot ``number`` with hysteresis, and the memory for the next
-    frame (the arguments as for :func:`conditions_for`). With the empty memory the conditions
-    are exactly those of :func:`conditions_for`."""
-    distances = {n: p.distance_to(ball) for n, p in our_positions.items()}
-    theirs = [p.distance_to(ball) for p in their_positions]
-    field_players = {n: d for n, d in distances.items() if n != goalkeeper}
-    order = ranking(field_players, memory.order, config.rank_margin_m)
-    if number in order:
-        rank = order.index(number)
-    else:  # the goalkeeper: ranked among the field players, as conditions_for does
-        rank = rank_of(number, {**field_players, number: distances[number]})
-    ours_near = kept_near(distances.values(), config, memory.ours_near)
-    theirs_near = kept_near(theirs, config, memory.theirs_near)
-    relation = _RELATIONS[(ours_near, theirs_near)]
-    distance = kept_distance_class(distances[number], config, memory.distance)
-    area = kept_ball_area(ball.x, field_length_m, config, memory.area)
-    return (RoleConditions(rank, relation, distance, area),
-            RoleMemory(order, distance, area, ours_near, theirs_near))
-
-
-def conditions_for(number: int, ball: Vec2, our_positions: Mapping[int, Vec2],
-                   their_positions: Iterable[Vec2], field_length_m: float,
-                   config: RoleTableConfig, goalkeeper: int | None = None) -> RoleConditions:
-    """The four conditions of robot ``number`` (which must be in ``our_positions``).
+    """The four conditions of robot ``number`` (which must be in ``our_positions``), by the
+    team's functions in ``conditions``, with hysteresis, and the memory for the next frame.
 
     Args:
         number: the robot's RoboNum.
@@ -442,29 +514,56 @@ def conditions_for(number: int, ball: Vec2, our_positions: Mapping[int, Vec2],
         our_positions: RoboNum -> position of every robot of ours that is seen.
         their_positions: positions of their robots.
         field_length_m: for the areas.
-        config: the thresholds.
+        conditions: the team's condition functions and the table's thresholds.
         goalkeeper: RoboNum of our goalkeeper, left out of the ranks (None: nobody).
+        memory: last frame's; the empty memory gives the team's plain conditions.
     """
+    config = conditions.config
     distances = {n: p.distance_to(ball) for n, p in our_positions.items()}
-    field_players = {n: d for n, d in distances.items() if n != goalkeeper or n == number}
     theirs = [p.distance_to(ball) for p in their_positions]
-    return RoleConditions(rank=rank_of(number, field_players),
-                          relation=relation_of(distances.values(), theirs, config),
-                          distance=distance_class(distances[number], config),
-                          area=ball_area(ball.x, field_length_m, config))
+    field_players = {n: d for n, d in distances.items() if n != goalkeeper}
+    pairs = tuple(field_players.items())
+    fresh = {n: conditions.rank(n, pairs) for n in field_players}
+    order = ranking(field_players, fresh, memory.order, config.rank_margin_m)
+    if number in order:
+        # its place in the kept order; robots the team ranks equal to it do not count (a team
+        # whose ranks tie gets tied ranks)
+        rank = sum(1 for other in order[:order.index(number)] if fresh[other] != fresh[number])
+    else:  # the goalkeeper: ranked among the field players
+        rank = conditions.rank(number, (*pairs, (number, distances[number])))
+    # One call of the team's relation; with hysteresis each team's near_m is shifted by its
+    # margin, theirs by moving their distances (their shift less ours).
+    ours_shift = _near_shift(memory.ours_near, config.class_margins_m[1])
+    theirs_shift = _near_shift(memory.theirs_near, config.class_margins_m[1])
+    their_distances = theirs if theirs_shift == ours_shift else [
+        d - (theirs_shift - ours_shift) for d in theirs]
+    relation = conditions.relation(tuple(distances.values()), tuple(their_distances),
+                                   config.near_m + ours_shift)
+    ours_near = relation in (Relation.OURS, Relation.BOTH)
+    theirs_near = relation in (Relation.THEIRS, Relation.BOTH)
+    distance = kept_distance_class(distances[number], config, memory.distance,
+                                   conditions.distance(distances[number]))
+    area = kept_ball_area(ball.x, field_length_m, config, memory.area,
+                          conditions.area(ball.x, field_length_m))
+    return (RoleConditions(rank, relation, distance, area),
+            RoleMemory(order, distance, area, ours_near, theirs_near))
 
 
 def assign_role(number: int, in_play: bool, ball: Vec2, our_positions: Mapping[int, Vec2],
                 their_positions: Iterable[Vec2], field_length_m: float, table: RoleTable,
-                goalkeeper: int | None = None) -> tuple[str, RoleConditions]:
-    """The role symbol of robot ``number`` and the conditions it was chosen by.
+                goalkeeper: int | None = None, conditions: ConditionCaller | None = None
+                ) -> tuple[str, RoleConditions]:
+    """The role symbol of robot ``number`` and the conditions it was chosen by, without
+    hysteresis (:func:`assign_role_with_memory` with the empty memory).
 
     The goalkeeper always plays ``GK``. Otherwise, in "In play" the role table decides; in every
-    other state the rank alone.
+    other state the rank alone. ``conditions`` are the team's functions (default: the simple
+    stand-ins, :data:`SIMPLE_CONDITIONS`).
     """
-    conditions = conditions_for(number, ball, our_positions, their_positions, field_length_m,
-                                table.config, goalkeeper)
-    return _symbol(number, in_play, conditions, table, goalkeeper), conditions
+    symbol, found, _ = assign_role_with_memory(number, in_play, ball, our_positions,
+                                               their_positions, field_length_m, table,
+                                               goalkeeper, RoleMemory(), conditions)
+    return symbol, found
 
 
 def _symbol(number: int, in_play: bool, conditions: RoleConditions, table: RoleTable,
@@ -480,10 +579,12 @@ def _symbol(number: int, in_play: bool, conditions: RoleConditions, table: RoleT
 def assign_role_with_memory(number: int, in_play: bool, ball: Vec2,
                             our_positions: Mapping[int, Vec2], their_positions: Iterable[Vec2],
                             field_length_m: float, table: RoleTable,
-                            goalkeeper: int | None = None, memory: RoleMemory = RoleMemory()
+                            goalkeeper: int | None = None, memory: RoleMemory = RoleMemory(),
+                            conditions: ConditionCaller | None = None
                             ) -> tuple[str, RoleConditions, RoleMemory]:
     """:func:`assign_role` with hysteresis: the role symbol, the conditions it was chosen by,
     and the memory to pass in next frame (see :func:`remembered_conditions`)."""
-    conditions, memory = remembered_conditions(number, ball, our_positions, their_positions,
-                                               field_length_m, table.config, goalkeeper, memory)
-    return _symbol(number, in_play, conditions, table, goalkeeper), conditions, memory
+    caller = conditions or ConditionCaller(SIMPLE_CONDITIONS, table.config)
+    found, memory = remembered_conditions(number, ball, our_positions, their_positions,
+                                          field_length_m, caller, goalkeeper, memory)
+    return _symbol(number, in_play, found, table, goalkeeper), found, memory

@@ -14,6 +14,20 @@ The manifest, ``team.toml`` beside the package's ``__init__.py``::
     [tasks]                          # optional: the team's tasks, by short id
     move_to = ".tasks:move_to"
 
+    [game]                           # optional: the team's game layer (the exercise's function)
+    next_state = ".game_layer:next_state"       # (state: str, char: str) -> str
+
+    [role_table]                     # optional: the team's four role conditions
+    ball_area = ".role_assignment:ball_area"    # each with the exercise's plain-data signature
+    distance_class = ".role_assignment:distance_class"
+    relation = ".role_assignment:relation"
+    rank = ".role_assignment:rank"
+
+The functions of ``[game]`` and ``[role_table]`` are imported when the team is resolved (a
+wrong target is a :class:`TeamError` naming the line); a section or an entry left out gets the
+framework's deliberately simple stand-in (:func:`framework.client.game.simple_game_state`,
+:data:`framework.client.role_table.SIMPLE_CONDITIONS`), which the exercises' checks reject.
+
 Wherever a team is expected, :func:`resolve_team` accepts a folder path or one of the names
 ``solutions``, ``exercises``, ``baseline`` (the folders of that name in the repository).
 """
@@ -26,11 +40,13 @@ import importlib.util
 import re
 import sys
 import tomllib
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, fields
 from pathlib import Path
 
+from framework.client.game import NextState, simple_game_state
 from framework.client.registry import Registry, RegistryError
-from framework.client.role_table import GOALKEEPER, role_table
+from framework.client.role_table import GOALKEEPER, SIMPLE_CONDITIONS, RoleFunctions, role_table
 from framework.paths import REPOSITORY
 
 __all__ = ["NAMED_TEAMS", "TeamError", "TeamSpec", "resolve_team"]
@@ -55,6 +71,10 @@ class TeamSpec:
         roles: role symbol -> role class target.
         tasks: task id -> task function target.
         strength: the manifest's description of the team's strength.
+        next_state: the team's game layer (``[game] next_state``), or the simple stand-in.
+        role_functions: the team's role conditions (``[role_table]``); the simple stand-ins
+            for those it does not name.
+        functions: ``"[section] key"`` -> target of each function the team names there.
     """
 
     name: str
@@ -64,6 +84,9 @@ class TeamSpec:
     roles: Registry
     tasks: Registry
     strength: str = "not stated"
+    next_state: NextState = simple_game_state
+    role_functions: RoleFunctions = SIMPLE_CONDITIONS
+    functions: tuple[tuple[str, str], ...] = ()
 
 
 def _import_package(folder: Path) -> str:
@@ -126,7 +149,8 @@ def resolve_team(team: str | Path) -> TeamSpec:
             data = tomllib.load(handle)
     except tomllib.TOMLDecodeError as error:
         raise TeamError(f"{manifest}: not valid TOML: {error}") from None
-    known = {"name", "goalkeeper", "strength", "roles", "tasks", "description"}
+    known = {"name", "goalkeeper", "strength", "roles", "tasks", "description", "game",
+             "role_table"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise TeamError(f"{manifest}: unknown keys {unknown}; the keys are {sorted(known)}")
@@ -166,5 +190,68 @@ def resolve_team(team: str | Path) -> TeamSpec:
             tasks.register(task_id, target)
         except RegistryError as error:
             raise TeamError(f"{manifest}: [tasks] {error}") from None
+    game = _functions(manifest, data, "game", ("next_state",), package)
+    conditions = _functions(manifest, data, "role_table",
+                            tuple(f.name for f in fields(RoleFunctions)), package)
+    next_state: NextState = game.get("next_state", simple_game_state)  # type: ignore[assignment]
+    role_functions = RoleFunctions(**{  # type: ignore[arg-type]
+        f.name: conditions.get(f.name, getattr(SIMPLE_CONDITIONS, f.name))
+        for f in fields(RoleFunctions)})
+    named = tuple((f"[{section}] {key}", str(data[section][key]))
+                  for section, found in (("game", game), ("role_table", conditions))
+                  for key in found)
     return TeamSpec(str(name), folder, package, goalkeeper or None, roles, tasks,
-                    str(data.get("strength", "not stated")))
+                    str(data.get("strength", "not stated")), next_state, role_functions, named)
+
+
+_SIGNATURES = {
+    "next_state": "(state: str, char: str) -> str, like solutions/game_layer.py",
+    "ball_area": "(ball_x_m, field_length_m, area_ends) -> int, like "
+                 "solutions/role_assignment.py",
+    "distance_class": "(distance_m, conditions) -> str, like solutions/role_assignment.py",
+    "relation": "(our_distances, their_distances, near_m) -> str, like "
+                "solutions/role_assignment.py",
+    "rank": "(number, distances) -> int, like solutions/role_assignment.py",
+}
+
+
+def _line_of(manifest: Path, section: str, key: str) -> str:
+    """``team.toml:LINE`` of ``key`` in ``[section]`` (just the file if it is not found)."""
+    current = None
+    for number, line in enumerate(manifest.read_text(encoding="utf-8").splitlines(), 1):
+        header = re.match(r"\s*\[\s*([A-Za-z_]+)\s*\]", line)
+        if header:
+            current = header.group(1)
+        elif current == section and re.match(rf"\s*{re.escape(key)}\s*=", line):
+            return f"{manifest}:{number}"
+    return str(manifest)
+
+
+def _functions(manifest: Path, data: dict, section: str, keys: tuple[str, ...],
+               package: str) -> dict[str, Callable[..., object]]:
+    """The functions a ``[section]`` of the manifest names, imported and checked."""
+    entries = data.get(section, {})
+    if not isinstance(entries, dict):
+        raise TeamError(f"{manifest}: [{section}] must be a table of NAME = \"module:function\" "
+                        f"(the names: {', '.join(keys)})")
+    registry = Registry("function", package)
+    found: dict[str, Callable[..., object]] = {}
+    for key, target in entries.items():
+        where = _line_of(manifest, section, key)
+        if key not in keys:
+            hint = difflib.get_close_matches(key, keys, n=1)
+            tip = f" Did you mean {hint[0]!r}?" if hint else ""
+            raise TeamError(f"{where}: [{section}] {key!r} is not one of {', '.join(keys)}."
+                            f"{tip}")
+        fix = (f"; write {key} = \".module:function\" naming a function "
+               f"{_SIGNATURES[key]} (a leading dot: a module of this team)")
+        try:
+            registry.register(key, target)
+            function = registry.load(key)
+        except RegistryError as error:
+            raise TeamError(f"{where}: [{section}] {error}{fix}") from None
+        if not callable(function):
+            raise TeamError(f"{where}: [{section}] {key} = {target!r} is not a function"
+                            f"{fix}")
+        found[key] = function
+    return found

@@ -68,12 +68,16 @@ class LegacyCommand:
         name: a constant-style name, matching the modern command name where there is one.
         team: the team the command is for, or None for a command that concerns both.
         meaning: what the command tells the robots, in words.
+        set_play: the set play the command announces (``"kickoff"``, ``"penalty"``,
+            ``"direct_free_kick"``, ``"indirect_free_kick"``), or None. Only which set play it
+            is: what the robots' game state becomes is each team's own game layer.
     """
 
     char: str
     name: str
     team: Team | None
     meaning: str
+    set_play: str | None = None
 
     @property
     def code(self) -> int:
@@ -81,12 +85,18 @@ class LegacyCommand:
         return ord(self.char)
 
 
+_SET_PLAYS = {"k": "kickoff", "p": "penalty", "f": "direct_free_kick",
+              "i": "indirect_free_kick"}
+"""The characters that announce a set play (either case), and which set play."""
+
+
 def _legacy_table(*rows: tuple[str, str, Team | None, str]) -> Mapping[str, LegacyCommand]:
     table = {}
     for char, name, team, meaning in rows:
         if char in table:
             raise ValueError(f"legacy command {char!r} is listed twice")
-        table[char] = LegacyCommand(char, name, team, meaning)
+        set_play = _SET_PLAYS.get(char.lower()) if team is not None else None
+        table[char] = LegacyCommand(char, name, team, meaning, set_play)
     return MappingProxyType(table)
 
 

@@ -1,17 +1,13 @@
 """Hidden checks of the role-assignment exercise: seeded random situations compared against the
-framework's own role layer (framework/client/role_table.py), which the student's module does not
-import, and a shuffled table with other thresholds (the answer must come from the data)."""
+reference solution (``solutions/role_assignment.py``, which ships only to instructors; the
+framework's role layer holds the mechanism, not the conditions), and a shuffled table with
+other thresholds (the answer must come from the data)."""
 
 from __future__ import annotations
 
-import json
-import tempfile
-from pathlib import Path
-
-from framework.client import role_table as rt
-from framework.client.geometry import Vec2
 from framework.grading.checks import Check, Verdict
 from framework.grading.public.roles import integer, situation_drawing, symbol, table_data
+from solutions import role_assignment as reference
 
 SYMBOLS = ("AT1", "AT2", "BG", "PC", "PW1", "PW2", "GD")
 
@@ -35,18 +31,17 @@ def random_situation(rng, length: float):
     return number, ball, ours, theirs, goalkeeper
 
 
-def reference_role(table: rt.RoleTable, number, in_play, ball, ours, theirs, length, goalkeeper):
-    role, _ = rt.assign_role(number, in_play, Vec2(*ball), {n: Vec2(*xy) for n, xy in ours},
-                             [Vec2(*xy) for xy in theirs], length, table, goalkeeper)
-    return role
+def reference_role(data: dict, number, in_play, ball, ours, theirs, length, goalkeeper):
+    return reference.choose_role(number, in_play, ball, tuple(ours), tuple(theirs), length, data,
+                                 goalkeeper)
 
 
-def compare_random(ctx, data: dict, table: rt.RoleTable, cases: int, what: str) -> Verdict:
+def compare_random(ctx, data: dict, cases: int, what: str) -> Verdict:
     for _ in range(cases):
         length = float(ctx.rng.choice([6.05, 9.0, 12.0]))
         number, ball, ours, theirs, goalkeeper = random_situation(ctx.rng, length)
         in_play = bool(ctx.rng.random() < 0.8)
-        expected = reference_role(table, number, in_play, ball, ours, theirs, length, goalkeeper)
+        expected = reference_role(data, number, in_play, ball, ours, theirs, length, goalkeeper)
         got = symbol(ctx.call("choose_role", number, in_play, ball, tuple(ours), tuple(theirs),
                               length, data, goalkeeper), "choose_role")
         if got != expected:
@@ -60,17 +55,7 @@ def compare_random(ctx, data: dict, table: rt.RoleTable, cases: int, what: str) 
 
 
 def random_situations(ctx) -> Verdict:
-    return compare_random(ctx, table_data(), rt.role_table(), 40, "random situations")
-
-
-def toml_text(data: dict) -> str:
-    """A role table dictionary written back as TOML (strings, numbers and lists only)."""
-    lines = ["[symbols]"] + [f"{k} = {json.dumps(v)}" for k, v in data["symbols"].items()]
-    lines += ["[conditions]"] + [f"{k} = {json.dumps(v)}" for k, v in data["conditions"].items()]
-    lines += ["[by_rank]", f"roles = {json.dumps(data['by_rank']['roles'])}"]
-    for row in data["row"]:
-        lines += ["[[row]]"] + [f"{k} = {json.dumps(v)}" for k, v in row.items()]
-    return "\n".join(lines) + "\n"
+    return compare_random(ctx, table_data(), 40, "random situations")
 
 
 def shuffled_table(ctx) -> Verdict:
@@ -85,22 +70,18 @@ def shuffled_table(ctx) -> Verdict:
                 for rel in ("neither", "ours", "theirs", "both")}}
             for r in range(3) for d in ("possessed", "near", "middle", "far")]
     data["row"] = [rows[int(i)] for i in rng.permutation(len(rows))]
-    with tempfile.TemporaryDirectory() as folder:
-        path = Path(folder) / "table.toml"
-        path.write_text(toml_text(data))
-        table = rt.load_role_table(path)
-    return compare_random(ctx, data, table, 25, "situations with a shuffled table")
+    return compare_random(ctx, data, 25, "situations with a shuffled table")
 
 
 def random_areas(ctx) -> Verdict:
-    config = rt.role_table().config
+    area_ends = list(table_data()["conditions"]["area_ends"])
     for _ in range(30):
         length = float(ctx.rng.uniform(4.0, 13.0))
         x = float(ctx.rng.uniform(-length / 2 - 0.5, length / 2 + 0.5))
-        expected = rt.ball_area(x, length, config)
-        got = integer(ctx.call("ball_area", x, length, list(config.area_ends)), "ball_area")
+        expected = reference.ball_area(x, length, area_ends)
+        got = integer(ctx.call("ball_area", x, length, list(area_ends)), "ball_area")
         if got != expected:
-            return Verdict(False, f"ball_area({x:.4f}, {length:.3f}, {list(config.area_ends)}) "
+            return Verdict(False, f"ball_area({x:.4f}, {length:.3f}, {area_ends}) "
                                   f"returned {got}; expected {expected}")
     return Verdict(True, "30 random balls on random field lengths")
 
@@ -112,7 +93,7 @@ def random_ranks(ctx) -> Verdict:
         # distances on a coarse grid so that ties happen often
         distances = {n: float(ctx.rng.integers(1, 5)) * 0.25 for n in numbers}
         number = numbers[int(ctx.rng.integers(count))]
-        expected = rt.rank_of(number, distances)
+        expected = reference.rank(number, tuple(distances.items()))
         got = integer(ctx.call("rank", number, tuple(distances.items())), "rank")
         if got != expected:
             return Verdict(False, f"rank({number}, {tuple(distances.items())}) returned {got}; "
@@ -121,7 +102,7 @@ def random_ranks(ctx) -> Verdict:
 
 
 CHECKS = (
-    Check("hidden_random", "random situations against the framework's role layer", 4,
+    Check("hidden_random", "random situations against the reference", 4,
           random_situations),
     Check("hidden_shuffled", "a different table and thresholds given as data", 2,
           shuffled_table),

@@ -1,27 +1,46 @@
-"""The role layer: every cell of the role table against the paper's text, the four conditions
-by hand-computed positions, and whole situations looked up end to end."""
+"""The role layer: every cell of the role table against the paper's text, the reference team's
+four conditions (solutions/role_assignment.py, as the client calls them) by hand-computed
+positions, whole situations looked up end to end, the hysteresis around the team's conditions,
+the framework's simple stand-ins and faulty condition functions."""
 
 import pytest
 
 from framework.client.geometry import Vec2
 from framework.client.role_table import (
+    SIMPLE_CONDITIONS,
     TABLE_FILE,
+    ConditionCaller,
     Distance,
     Relation,
+    RoleFunctions,
     RoleMemory,
     RoleTableConfig,
-    assign_role,
-    assign_role_with_memory,
-    ball_area,
-    distance_class,
     load_role_table,
-    rank_of,
     ranking,
-    relation_of,
     role_table,
 )
+from framework.client.role_table import assign_role as framework_assign_role
+from framework.client.role_table import assign_role_with_memory as framework_with_memory
 from framework.world.field import field_by_name
+from solutions import role_assignment
 from tests.paths import REPOSITORY
+
+REFERENCE = RoleFunctions(role_assignment.ball_area, role_assignment.distance_class,
+                          role_assignment.relation, role_assignment.rank)
+"""The reference team's conditions, as its team.toml names them."""
+
+
+def reference_caller() -> ConditionCaller:
+    return ConditionCaller(REFERENCE, role_table().config)
+
+
+def assign_role(*args, **kwargs):
+    """The framework's role assignment with the reference team's conditions."""
+    return framework_assign_role(*args, **kwargs, conditions=reference_caller())
+
+
+def assign_role_with_memory(*args):
+    return framework_with_memory(*args, conditions=reference_caller())
 
 # Table 2 as the paper's text extraction gives it (shared/seeds/000_8386815807bed648.txt, the
 # 21 lines after "Rank Relation Position Distance"), tabs written as spaces, copied verbatim.
@@ -122,7 +141,7 @@ LENGTH = field_by_name().length_m   # 6.05 m
     (-3.2, 0),
 ])
 def test_ball_area_by_hand(x, area):
-    assert ball_area(x, LENGTH, CONFIG) == area
+    assert ConditionCaller(REFERENCE, CONFIG).area(x, LENGTH) == area
 
 
 @pytest.mark.parametrize("distance, expected", [
@@ -130,20 +149,72 @@ def test_ball_area_by_hand(x, area):
     (0.5, Distance.NEAR), (0.51, Distance.MIDDLE), (1.5, Distance.MIDDLE),
     (1.51, Distance.FAR), (9.0, Distance.FAR)])
 def test_distance_classes(distance, expected):
-    assert distance_class(distance, CONFIG) is expected
+    assert ConditionCaller(REFERENCE, CONFIG).distance(distance) is expected
 
 
 def test_relations():
-    assert relation_of([0.6, 2.0], [0.7], CONFIG) is Relation.NEITHER
-    assert relation_of([0.5, 2.0], [0.7], CONFIG) is Relation.OURS
-    assert relation_of([0.6], [0.2, 3.0], CONFIG) is Relation.THEIRS
-    assert relation_of([0.1], [0.2], CONFIG) is Relation.BOTH
-    assert relation_of([], [], CONFIG) is Relation.NEITHER
+    relation = ConditionCaller(REFERENCE, CONFIG).relation
+    assert relation([0.6, 2.0], [0.7], 0.5) is Relation.NEITHER
+    assert relation([0.5, 2.0], [0.7], 0.5) is Relation.OURS
+    assert relation([0.6], [0.2, 3.0], 0.5) is Relation.THEIRS
+    assert relation([0.1], [0.2], 0.5) is Relation.BOTH
+    assert relation([], [], 0.5) is Relation.NEITHER
 
 
 def test_ranks_break_ties_by_the_lower_number():
-    distances = {2: 1.0, 3: 0.5, 4: 1.0, 5: 0.2}
-    assert [rank_of(n, distances) for n in (5, 3, 2, 4)] == [0, 1, 2, 3]
+    distances = ((2, 1.0), (3, 0.5), (4, 1.0), (5, 0.2))
+    rank = ConditionCaller(REFERENCE, CONFIG).rank
+    assert [rank(n, distances) for n in (5, 3, 2, 4)] == [0, 1, 2, 3]
+
+
+def test_the_team_functions_get_plain_data():
+    seen = {}
+
+    def record(name, answer):
+        def function(*args):
+            seen[name] = args
+            return answer
+        return function
+
+    caller = ConditionCaller(RoleFunctions(record("area", 2), record("distance", "near"),
+                                           record("relation", "ours"), record("rank", 1)),
+                             CONFIG)
+    assert caller.area(0.25, LENGTH) == 2 and caller.distance(0.3) is Distance.NEAR
+    assert caller.relation([0.4], [1.0], 0.5) is Relation.OURS
+    assert caller.rank(3, [(2, 0.5), (3, 0.7)]) == 1
+    assert seen["area"] == (0.25, LENGTH, CONFIG.area_ends)
+    assert seen["distance"][0] == 0.3 and dict(seen["distance"][1]) == {
+        "possessed_m": 0.13, "near_m": 0.50, "middle_m": 1.50}
+    assert seen["relation"] == ((0.4,), (1.0,), 0.5)
+    assert seen["rank"] == (3, ((2, 0.5), (3, 0.7)))
+
+
+@pytest.mark.parametrize("broken", [
+    RoleFunctions(lambda *a: 1 / 0, lambda *a: 1 / 0, lambda *a: 1 / 0, lambda *a: 1 / 0),
+    RoleFunctions(lambda *a: 6, lambda *a: "close", lambda *a: None, lambda *a: 9),
+    RoleFunctions(lambda *a: True, lambda *a: 0, lambda *a: "Ours", lambda *a: 0.0),
+])
+def test_faulty_conditions_are_reported_and_replaced_by_the_simple_ones(broken):
+    reports = []
+    caller = ConditionCaller(broken, role_table().config, reports.append)
+    symbol, conditions = framework_assign_role(2, True, BALL, OURS, THEIRS, LENGTH,
+                                               role_table(), 1, caller)
+    assert (conditions.rank, conditions.relation, conditions.distance, conditions.area) == (
+        0, Relation.NEITHER, Distance.FAR, 0)
+    assert symbol == role_table().cells[(0, Relation.NEITHER, Distance.FAR, 0)]
+    assert caller.faults == len(reports) >= 4
+    assert all("Fix " in report for report in reports)
+
+
+def test_without_a_role_table_section_every_field_player_has_rank_0_in_area_0():
+    symbols = set()
+    for number in (2, 3, 4, 5):
+        symbol, conditions = framework_assign_role(number, True, BALL, OURS, THEIRS, LENGTH,
+                                                   role_table(), 1)
+        assert (conditions.rank, conditions.area) == (0, 0)
+        symbols.add(symbol)
+    assert len(symbols) == 1
+    assert SIMPLE_CONDITIONS == RoleFunctions()
 
 
 # A situation worked out by hand: ball at (2.5, 0), area 5. Ours: GK 1 on its line; 2 at
@@ -275,12 +346,20 @@ def test_with_no_memory_the_conditions_are_the_plain_ones():
         assert kept[:2] == plain
 
 
-def test_the_ranking_keeps_close_robots_in_their_order_and_places_newcomers_by_distance():
+def test_the_ranking_keeps_close_robots_in_their_order_and_places_newcomers_by_rank():
     distances = {2: 1.0, 3: 0.95, 4: 0.5, 5: 1.02}
+    fresh = {4: 0, 3: 1, 2: 2, 5: 3}      # the team's ranks: by distance
     # 3 is within 0.1 of 2 (stays behind it); 4 is 0.5 nearer than both (goes first); 5 is new
-    assert ranking(distances, (2, 3, 4), 0.1) == (4, 2, 3, 5)
-    assert ranking(distances) == (4, 3, 2, 5)
-    assert ranking({2: 1.0, 3: 1.0}) == (2, 3)    # a tie: the lower RoboNum
+    assert ranking(distances, fresh, (2, 3, 4), 0.1) == (4, 2, 3, 5)
+    assert ranking(distances, fresh) == (4, 3, 2, 5)
+    assert ranking({2: 1.0, 3: 1.0}, {2: 0, 3: 1}) == (2, 3)
+
+
+def test_the_ranking_follows_the_teams_ranks_not_the_distances():
+    distances = {2: 0.2, 3: 3.0}
+    assert ranking(distances, {2: 1, 3: 0}) == (3, 2)
+    # with a memory the framework only keeps the old order; it never overrules the team's ranks
+    assert ranking(distances, {2: 0, 3: 0}, (3, 2), 0.1) == (3, 2)
 
 
 def test_margins_that_would_swallow_a_class_are_refused(tmp_path):
