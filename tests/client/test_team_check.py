@@ -101,3 +101,17 @@ def test_the_stats_line_has_the_fault_counters(tmp_path):
     assert doc["robot"] == "yellow-4" and doc["reason"] == "stopped"
     assert doc["faults"] == {"role.errors": 3, "stopped.broken-role": 5}
     assert doc["stats"]["frames"] == 100
+
+
+def test_borrowing_solutions_where_there_is_none_says_what_is_true(tmp_path, monkeypatch):
+    """docs/first-role.md's team borrows ``solutions.roles``; a course release has no
+    solutions/, and "check the spelling" was the wrong advice there."""
+    folder = team(tmp_path, {"GK": "solutions.roles:GoalkeeperRole"})
+    for name in ("solutions", "solutions.roles"):
+        monkeypatch.setitem(sys.modules, name, None)   # as if there were no solutions/
+    message = check_team(resolve_team(folder))
+    assert message is not None
+    assert '[roles] GK = "solutions.roles:GoalkeeperRole"' in message
+    assert "module 'solutions" in message and "not found" in message
+    assert "neither an installed package nor a module on the Python path" in message
+    assert "leading dot" in message and "check the spelling" not in message
