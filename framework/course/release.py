@@ -17,6 +17,7 @@ Never the reference team, the hidden checks, the course team's tests, the course
 
 from __future__ import annotations
 
+import json
 import re
 import shutil
 from pathlib import Path
@@ -101,4 +102,10 @@ def write_release(out: Path, repo: Path = REPOSITORY) -> list[Path]:
             shutil.copy2(source, target)
     for page in (out / "docs").rglob("*.md"):
         page.write_text(student_text(page.read_text(encoding="utf-8")), encoding="utf-8")
+    # The stubs as shipped, for `kickoff check` to tell an untouched one (in the release,
+    # exercises/ is the student's own working copy): framework/grading/attempt.py.
+    stubs = {path.name: path.read_text(encoding="utf-8")
+             for path in sorted((repo / "exercises").glob("*.py"))}
+    (out / "framework" / "grading" / "stubs.json").write_text(json.dumps(stubs, indent=1) + "\n",
+                                                              encoding="utf-8")
     return sorted(out.iterdir())

@@ -3,8 +3,8 @@
 A check is a function ``check(ctx) -> Verdict`` worth some points. It calls the student's code
 only through ``ctx.call`` (one call at a time, in the sandbox) and judges the answers in the
 trusted grader. Public checks ship with the framework (:mod:`framework.grading.public`); hidden
-checks live in ``instructor/hidden/<exercise>.py`` on the instructor's side and are loaded only
-when that folder exists.
+checks live on the grader's side, one module ``<exercise>.py`` in the folder ``kickoff.toml``
+names (``[course] hidden_checks``), and are loaded only when that folder exists.
 """
 
 from __future__ import annotations
@@ -18,10 +18,12 @@ from pathlib import Path
 
 import numpy as np
 
+from framework.grading import attempt
 from framework.grading.runner import StudentFault, StudentSession
-from framework.paths import REPOSITORY
+from framework.paths import layout
 
-INSTRUCTOR_DIR = REPOSITORY / "instructor"
+HIDDEN_CHECKS_DIR = layout().hidden_checks
+"""The hidden checks' folder (None: none, as in a student release)."""
 
 
 @dataclass(frozen=True)
@@ -166,12 +168,19 @@ class Exercise:
     files: tuple[str, ...]
     public_module: str
     summary: str
+    whole_package: bool = False   # any changed exercises/*.py counts as an attempt (the team)
+
+    def attempt_files(self) -> tuple[str, ...] | None:
+        """The files whose change makes an attempt (None: any stub file, see attempt.py)."""
+        return None if self.whole_package else self.files
 
     def public_checks(self) -> list[Check]:
         return list(importlib.import_module(self.public_module).CHECKS)
 
-    def hidden_checks(self, instructor: Path = INSTRUCTOR_DIR) -> list[Check]:
-        path = instructor / "hidden" / f"{self.name}.py"
+    def hidden_checks(self, folder: Path | None = HIDDEN_CHECKS_DIR) -> list[Check]:
+        if folder is None:
+            return []
+        path = folder / f"{self.name}.py"
         if not path.is_file():
             return []
         spec = importlib.util.spec_from_file_location(f"kickoff_hidden_{self.name}", path)
@@ -213,10 +222,11 @@ EXERCISES: dict[str, Exercise] = {
                      "6.1, Fig. 14)"),
     "team": Exercise("team", "exercises.roles", ("roles.py",),
                      "framework.grading.public.team",
-                     "the whole team: matches against the baseline, sides swapped"),
+                     "the whole team: matches against the baseline, sides swapped",
+                     whole_package=True),
     "move_to": Exercise("move_to", "exercises.planning", ("planning.py",),
                         "framework.grading.public.move_to",
-                        "move to a point around obstacles, Fig. 16 (section 6.3), in the "
+                        "move to a point around obstacles, Fig. 16 (section 6.1), in the "
                         "simulator"),
 }
 
@@ -242,9 +252,20 @@ def run_checks(session: StudentSession, exercise: Exercise, checks: list[Check],
                seed: int) -> list[CheckResult]:
     """Run every check against one session; a fault costs that check's points only.
 
+    An untouched stub (:func:`framework.grading.attempt.not_attempted`) runs nothing: every
+    check scores 0 with the label ``not attempted`` and a reason that says how to start.
+
     Raises:
         InfrastructureError: the sandbox failed (the submission is then not graded at all).
     """
+    if checks and attempt.not_attempted(session.submission, exercise.attempt_files()):
+        reason = attempt.not_attempted_reason(exercise.attempt_files())
+        for name in exercise.files:
+            note = f"{name} is missing from your submission; the unchanged stub was used"
+            if not (session.submission / name).is_file() and note not in session.notes:
+                session.notes.append(note)
+        return [CheckResult(check.check_id, check.title, 0.0, check.points,
+                            attempt.NOT_ATTEMPTED, reason, check.hidden) for check in checks]
     results = []
     for check in checks:
         ctx = Context(session, check_rng(seed, exercise.name, check.check_id))

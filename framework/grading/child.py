@@ -7,6 +7,10 @@ standard output we had at start-up; the student's ``print`` goes to standard err
   an infrastructure error);
 * ``{"import": "exercises.kicking"}`` -> ``{"ok": null}`` or a fault;
 * ``{"call": "name", "args": [...]}`` -> ``{"ok": value}`` or ``{"fault": label, "reason": text}``.
+  A function that is not the student's own (its ``__module__`` is not the student's module or
+  its code object's ``co_filename`` is not the student's file: imported, re-exported from
+  ``framework``, ``exercises`` or elsewhere) is not called: the answer is the fault ``not your
+  code``. The grader checks the same from the source (:mod:`framework.grading.attempt`).
 
 Values are JSON with two tags: ``{"__tuple__": [...]}`` for tuples and ``{"__dataclass__": name,
 "fields": {...}}`` for dataclass instances (both ways). numpy numbers and arrays become Python
@@ -24,6 +28,7 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
+import inspect
 import json
 import os
 import sys
@@ -144,6 +149,20 @@ def _run(function, args):
     return "ok", result
 
 
+def _is_own(function, module) -> bool:
+    """True if ``function`` was defined in ``module``'s own file (decorators unwrapped)."""
+    try:
+        target = inspect.unwrap(function)
+    except ValueError:
+        return False
+    code = getattr(target, "__code__", None)
+    filename = getattr(module, "__file__", None)
+    if code is None or not filename:
+        return False
+    return (getattr(target, "__module__", None) == module.__name__
+            and os.path.realpath(code.co_filename) == os.path.realpath(filename))
+
+
 def serve(reader, writer) -> None:
     """Answer requests from ``reader`` on ``writer`` until the reader closes."""
     module = None
@@ -172,6 +191,13 @@ def serve(reader, writer) -> None:
         if not callable(function):
             send({"fault": "crash", "reason": f"your module has no function {name}(); keep the "
                                               f"name and signature of the exercise"})
+            continue
+        if not _is_own(function, module):
+            send({"fault": "not your code",
+                  "reason": f"not your code: {name}() is not defined in your own file (it comes "
+                            f"from another module), so this check earns nothing. Write "
+                            f"{name}() yourself with `def {name}(...)` where it says # YOUR "
+                            f"CODE HERE."})
             continue
         arguments = request.get("args", [])
         cpu = time.process_time()

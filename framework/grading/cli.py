@@ -56,8 +56,8 @@ def run_grade(args: argparse.Namespace) -> int:
         return 2
     if importlib.util.find_spec("nbgrader") is None:
         print("kickoff grade: the grades also go into an nbgrader gradebook, and nbgrader is not "
-              "installed; install the instructor's extra: pip install 'kickoff[instructor]' "
-              "(from a checkout: pip install -e '.[instructor]')", file=sys.stderr)
+              "installed; install the grader's extra: pip install 'kickoff[grader]' "
+              "(from a checkout: pip install -e '.[grader]')", file=sys.stderr)
         return 2
     kind = "plain" if args.unsafe_no_sandbox else "bwrap"
     if kind == "bwrap" and bwrap_path() is None:
@@ -82,6 +82,7 @@ def run_grade(args: argparse.Namespace) -> int:
 
 
 def run_check(args: argparse.Namespace) -> int:
+    from framework.grading.attempt import NOT_ATTEMPTED
     from framework.grading.checks import EXERCISES, run_checks
     from framework.grading.exports import animate, draw
     from framework.grading.runner import StudentSession
@@ -105,6 +106,11 @@ def run_check(args: argparse.Namespace) -> int:
                 session.close()
             total = sum(r.points for r in results)
             print(f"{name}: {total:g} of {sum(r.max_points for r in results):g} points")
+            if results and all(r.label == NOT_ATTEMPTED for r in results):
+                all_passed = False
+                for line in results[0].reason.splitlines():
+                    print(f"  {line}")
+                continue
             for result in results:
                 mark = "PASS" if result.label == "pass" else "FAIL"
                 all_passed &= result.label == "pass"

@@ -2,6 +2,13 @@
 
 Everything here is rebuilt from ``OUT/grades/*.json`` (the one source of truth), so it can be
 re-run at any time and always agrees with the grade files.
+
+The grade files are the instructor's and complete. What a student sees (the feedback page and
+Gradescope's results.json) is made from :func:`student_view`, which keeps of a hidden check only
+its title, points and label: its reason (which may name an input, or hold the student's
+exception message or returned value, either of which can carry the inputs), its picture and what
+the code printed during hidden checks are left out. grades.csv and the gradebook hold points and
+labels only.
 """
 
 from __future__ import annotations
@@ -16,6 +23,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from framework.grading import attempt
 from framework.grading.checks import Drawing, Exercise, drawing_from_json
 from framework.grading.storage import write_atomic
 from framework.world.robot import robot_by_name
@@ -30,6 +38,55 @@ def load_grades(out: Path) -> list[dict]:
         except ValueError:
             continue
     return sorted(docs, key=lambda doc: doc["student"])
+
+
+HIDDEN_HINTS = {
+    "pass": "passed.",
+    "fail": "failed: a hidden case gave a wrong answer.",
+    "timeout": "failed: your code took too long on a hidden case.",
+    "crash": "failed: your code raised an exception (or its process ended) on a hidden case.",
+    "illegal output": "failed: your code returned a value of the wrong type or shape on a hidden "
+                      "case.",
+    "memory": "failed: your code ran out of memory on a hidden case.",
+    "rule violation": "failed: your code did something a task must not do (exit, start a "
+                      "process, open a socket, write a large file) on a hidden case.",
+}
+HIDDEN_NOTE = ("This is a hidden check: its inputs, its details and what your code printed "
+               "are not shown. Test your code on the cases the exercise describes (edge cases "
+               "included) and run `kickoff check`.")
+
+
+def hidden_reason(check: dict) -> str:
+    """What a student is told about a hidden check: pass/fail and a generic hint, no input."""
+    label = check["label"]
+    if label == attempt.NOT_ATTEMPTED:
+        return check["reason"]  # the same friendly line for every check; it names no input
+    if label == attempt.NOT_YOUR_CODE:
+        return ("not your code: a function this check calls is not defined in your own file "
+                "(it is imported or assigned from another module), so it earns nothing. Write "
+                "it yourself where it says # YOUR CODE HERE.")
+    hint = HIDDEN_HINTS.get(label, "failed.")
+    return hint if label == "pass" else f"{hint} {HIDDEN_NOTE}"
+
+
+def student_view(doc: dict) -> dict:
+    """The part of a grade document a student may see (see the module docstring).
+
+    Hidden checks: title, points, max points and label; the reason becomes
+    :func:`hidden_reason`, no drawing. ``output``: what the code printed during the public
+    checks only (``output_hidden`` is the instructor's); a grade file older than that split
+    (format 1) shows no output at all.
+    """
+    view = {key: value for key, value in doc.items() if key not in ("output", "output_hidden")}
+    view["checks"] = []
+    for check in doc["checks"]:
+        if check.get("hidden"):
+            check = {"check_id": check["check_id"], "title": check["title"],
+                     "points": check["points"], "max_points": check["max_points"],
+                     "label": check["label"], "reason": hidden_reason(check), "hidden": True}
+        view["checks"].append(check)
+    view["output"] = doc.get("output", "") if doc.get("format", 1) >= 2 else ""
+    return view
 
 
 def write_csv(out: Path, docs: list[dict]) -> Path:
@@ -71,8 +128,10 @@ def gradescope_results(doc: dict) -> dict:
     points, and a hidden check gives points. The grader's standard output is ``hidden`` from
     students. No ``leaderboard`` (optional; for contests). ``status`` follows the check's label
     (a passed check with partial points is "passed"), which the format allows to override the
-    score-based default.
+    score-based default. Made from :func:`student_view`: a hidden test's ``output`` is its label
+    and a generic hint, never its reason, inputs or what the code printed.
     """
+    doc = student_view(doc)
     tests = []
     for number, check in enumerate(doc["checks"], start=1):
         tests.append({
@@ -185,13 +244,18 @@ def animate(drawing: Drawing | dict, fps: int = 15) -> bytes | None:
 def feedback_html(doc: dict, exercise: Exercise) -> str:
     """The student's feedback page: points per check, the reasons and pictures.
 
-    A hidden check shows its title, points and the reason in words; never its code or inputs.
+    Made from :func:`student_view`: a hidden check shows its title, points and label with a
+    generic hint; never its reason, picture, inputs or what the code printed while it ran.
     """
+    doc = student_view(doc)
     esc = html.escape
     rows = []
+    not_attempted = next((check["reason"] for check in doc["checks"]
+                          if check["label"] == attempt.NOT_ATTEMPTED), "")
     replayed = False  # one animated replay per page: the first failed scenario's
     for check in doc["checks"]:
         ok = check["label"] == "pass"
+        why = "see above" if check["label"] == attempt.NOT_ATTEMPTED else check["reason"]
         picture = ""
         if check.get("drawing"):
             data = base64.b64encode(draw(check["drawing"])).decode()
@@ -207,7 +271,7 @@ def feedback_html(doc: dict, exercise: Exercise) -> str:
             f'<tr class="{"pass" if ok else "fail"}"><td>{esc(check["title"])}'
             f'{" (hidden)" if check["hidden"] else ""}</td><td>{esc(check["label"])}</td>'
             f'<td>{check["points"]:g} / {check["max_points"]:g}</td>'
-            f'<td><pre>{esc(check["reason"])}</pre>{picture}</td></tr>')
+            f'<td><pre>{esc(why)}</pre>{picture}</td></tr>')
     notes = "".join(f"<li>{esc(note)}</li>" for note in doc.get("notes", []))
     output = doc.get("output", "")
     faults = " Faults: " + esc(", ".join(doc["faults"])) + "." if doc["faults"] else ""
@@ -223,10 +287,12 @@ pre{{white-space:pre-wrap;margin:0}}</style>
 <p>Student <b>{esc(doc['student'])}</b>: <b>{doc['score']:g} of {doc['max_score']:g} points</b>
 (seed {doc['seed']}).{faults}</p>
 {'<ul>' + notes + '</ul>' if notes else ''}
+{'<p class="not-attempted"><b>' + esc(not_attempted) + '</b></p>' if not_attempted else ''}
 <table><tr><th>check</th><th>result</th><th>points</th><th>why</th></tr>
 {''.join(rows)}
 </table>
-<h2>What your code printed</h2><pre>{esc(output) or '(nothing)'}</pre>
+<h2>What your code printed during the public checks</h2><pre>{esc(output) or '(nothing)'}</pre>
+<p>What it printed during hidden checks is not shown.</p>
 </body></html>
 """
 

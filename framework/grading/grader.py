@@ -5,8 +5,8 @@ Layout of ``OUT`` (``kickoff grade SUBMISSIONS --exercise X --out OUT``)::
     OUT/grades/<student>.json     one file per graded student, written atomically when done
     OUT/grades.csv                every student's total, rebuilt from grades/ at the end
     OUT/gradescope/<student>/results.json   Gradescope's autograder results format
-    OUT/feedback/<student>.html   the student's feedback page (public and hidden check titles,
-                                  points and reasons; never a hidden check's code or inputs)
+    OUT/feedback/<student>.html   the student's feedback page: public checks in full; hidden
+                                  checks only title, points and label (exports.student_view)
     OUT/gradebook.db              the nbgrader gradebook (SQLite), see exports.write_gradebook
     OUT/infrastructure-errors.txt submissions that could not be run (not graded; re-run retries)
 
@@ -36,7 +36,7 @@ from framework.grading.sandbox import InfrastructureError, Limits
 from framework.grading.storage import write_atomic
 
 STUDENT_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@-]{0,99}$")
-GRADE_FORMAT = 1
+GRADE_FORMAT = 2   # 2: output split into public and hidden (older files are regraded)
 
 
 @dataclass(frozen=True)
@@ -86,24 +86,33 @@ def grade_one(student: str, submissions: Path, exercise: Exercise, options: Grad
         InfrastructureError: the sandbox could not run the submission.
     """
     checks = exercise.checks(options.include_hidden)
-    work = scratch / f"{student}-{slot}"
-    work.mkdir(parents=True, exist_ok=True)
     started = time.monotonic()
-    session = StudentSession(submissions / student, exercise.module, exercise.files, work,
-                             options.kind, slot, options.limits, options.call_timeout_s)
-    try:
-        results = run_checks(session, exercise, checks, options.seed)
-    finally:
-        session.close()
-        shutil.rmtree(work, ignore_errors=True)
+    # Public and hidden checks run in two separate processes, so that what the student's code
+    # prints while a hidden check runs (its inputs, if it prints its arguments) is kept apart:
+    # "output" (public checks) may be shown to the student, "output_hidden" only to the
+    # instructor (exports.student_view).
+    results, outputs, notes = [], {}, []
+    for part, hidden in (("public", False), ("hidden", True)):
+        part_checks = [check for check in checks if check.hidden is hidden]
+        work = scratch / f"{student}-{slot}-{part}"
+        work.mkdir(parents=True, exist_ok=True)
+        session = StudentSession(submissions / student, exercise.module, exercise.files, work,
+                                 options.kind, slot, options.limits, options.call_timeout_s)
+        try:
+            results += run_checks(session, exercise, part_checks, options.seed)
+        finally:
+            session.close()
+            shutil.rmtree(work, ignore_errors=True)
+        outputs[part] = session.stderr()[-4000:]
+        notes += [note for note in session.notes if note not in notes]
     score = sum(result.points for result in results)
     faults = sorted({result.label for result in results if result.label not in ("pass", "fail")})
     return {
         "format": GRADE_FORMAT, "student": student, "exercise": exercise.name,
         "seed": options.seed, "kickoff": __version__,
         "score": score, "max_score": sum(result.max_points for result in results),
-        "faults": faults, "notes": session.notes,
-        "output": session.stderr()[-4000:],
+        "faults": faults, "notes": notes,
+        "output": outputs["public"], "output_hidden": outputs["hidden"],
         "checks": [result.to_json() for result in results],
         "seconds": round(time.monotonic() - started, 3),
     }

@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from framework.grading import sandbox
+from framework.grading import attempt, sandbox
 from framework.grading.sandbox import InfrastructureError, Limits
 from framework.paths import REPOSITORY
 
@@ -30,7 +30,8 @@ MAX_LINE_BYTES = 1 << 20
 MAX_FILE_BYTES = 1 << 20
 READY_TIMEOUT_S = 20.0
 
-FAULT_LABELS = ("timeout", "crash", "illegal output", "memory", "rule violation")
+FAULT_LABELS = ("timeout", "crash", "illegal output", "memory", "rule violation",
+                attempt.NOT_YOUR_CODE)
 
 
 class StudentFault(Exception):
@@ -157,6 +158,7 @@ class StudentSession:
         self.notes: list[str] = []
         self.stderr_log: list[str] = []
         self.import_fault: StudentFault | None = None
+        self.own_functions: set[str] | None = None  # top-level defs of the student's file
         self.timed_out: set[str] = set()
         self.last_fatal_label = "crash"  # the label of the last fault that ended the process
         self.last_cpu_s = 0.0  # CPU time of the last call, as the child measured it (untrusted)
@@ -174,6 +176,12 @@ class StudentSession:
         notes = prepare_work(self.submission, work, self.files)
         if self.starts == 1:
             self.notes.extend(notes)
+        student_file = work / Path(*self.module.split(".")).with_suffix(".py")
+        try:
+            self.own_functions = attempt.own_functions(student_file.read_text(
+                encoding="utf-8", errors="replace"))
+        except OSError:
+            self.own_functions = None
         self._process = sandbox.start([sys.executable, "-m", "framework.grading.child"], work,
                                       self.kind, self.slot, self.limits,
                                       sandbox.student_environment(work, self.kind))
@@ -316,6 +324,9 @@ class StudentSession:
             self._start()
         if self.import_fault is not None:
             raise self.import_fault
+        if self.own_functions is not None and name not in self.own_functions:
+            raise StudentFault(attempt.NOT_YOUR_CODE, attempt.not_your_code_reason(
+                name, self.module.split(".")[-1] + ".py"))
         reply = self._request({"call": name, "args": encode_args(list(args))},
                               timeout_s or self.call_timeout_s,
                               name if remember_timeout else None)

@@ -20,9 +20,8 @@ needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewra
 
 EXPECTED = {
     "correct": (22, []),
-    # the stub: direct_reach returns 0 (right only when there is no time to react) and the
-    # owner check sits outside the solution region
-    "stub": (2, []),
+    # the untouched stub scores nothing, whatever its defaults would pass (attempt.py)
+    "stub": (0, ["not attempted"]),
     # forgets t_delay in Eq. 17: the hand value, "no time to react" and the random reaches fail
     # (3 + 2 + 1 points); the covered line stays covered with the bigger reach
     "no_delay": (16, []),
@@ -65,6 +64,6 @@ def test_each_danger_submission_gets_its_expected_grade(graded, student):
 @needs_bwrap
 def test_the_danger_feedback_draws_the_shoot_lines(graded):
     out, _ = graded
-    page = (out / "feedback" / "stub.html").read_text()
+    page = (out / "feedback" / "no_delay.html").read_text()
     assert "data:image/png;base64," in page and "(hidden)" in page
     assert "random_direct_values" not in page  # a hidden check's code never shows

@@ -29,8 +29,7 @@ needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewra
 EXPECTED = {
     "correct": (18, []),
     "stderr_printing": (18, []),
-    "empty": (4, ["illegal output"]),       # the stub: 4 checks pass by chance,
-                                            # reflect_ball -> None
+    "empty": (0, ["not attempted"]),        # the stub (nothing submitted): nothing is run
     "wrong": (0, []),
     "partly_right": (10, []),               # 2 + 1 + 2 + 2 (hand checks) + 1 + 1 + 1 (edge cases)
     "raising": (0, ["crash"]),
@@ -310,5 +309,6 @@ def test_cli_check_prints_pass_fail_points_reason_and_a_picture(tmp_path):
                              str(empty), "--pictures", str(tmp_path / "pics")],
                             capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert result.returncode == 1
-    assert "FAIL Eq. 15 residual at a hand-worked point [0/2]" in result.stdout
-    assert "(illegal output)" in result.stdout
+    assert "kicking: 0 of 10 points" in result.stdout
+    assert "not attempted: you have not changed exercises/kicking.py yet" in result.stdout
+    assert "# YOUR CODE HERE" in result.stdout

@@ -42,7 +42,7 @@ TAILS = {  # appended to the generated stub, replacing its plan_path
 }
 EXPECTED = {
     "correct": (19, []),
-    "stub": (2, []),                  # the stub drives straight: direct + scenario_free
+    "stub": (0, ["not attempted"]),   # untouched: nothing is run (attempt.py)
     "hanging_on_obstacles": (2, ["timeout"]),      # the same two; every other call loops
     "raising_on_obstacles": (2, ["crash"]),
     "illegal": (0, ["illegal output"]),
@@ -110,9 +110,9 @@ def test_a_fault_in_a_tick_is_labelled_and_the_scenario_goes_on(graded):
 
 @needs_bwrap
 def test_the_feedback_shows_the_path_and_a_replay_of_a_failed_scenario(graded):
-    page = (graded["out"] / "feedback" / "stub.html").read_text()
+    page = (graded["out"] / "feedback" / "wrong.html").read_text()
     assert page.count("data:image/gif;base64,") == 1        # one replay: the first failure
-    assert page.count("data:image/png;base64,") >= 5
+    assert page.count("data:image/png;base64,") >= 3        # the public scenarios (hidden: none)
     import base64
     gif = base64.b64decode(re.search(r"data:image/gif;base64,([^\"]+)", page).group(1))
     assert gif[:6] == b"GIF89a"
@@ -172,11 +172,11 @@ def test_kickoff_check_move_to_prints_the_scenarios_and_saves_pictures(tmp_path)
 def test_kickoff_check_saves_the_replay_of_a_failed_scenario(tmp_path):
     mine = tmp_path / "exercises"
     mine.mkdir()
-    (mine / "planning.py").write_text((REPOSITORY / "exercises" / "planning.py").read_text())
+    (mine / "planning.py").write_text((SUBMISSIONS / "wrong" / "planning.py").read_text())
     result = subprocess.run([sys.executable, "-m", "framework.cli", "check", "move_to",
                              "--dir", str(mine), "--pictures", str(tmp_path / "pics")],
                             capture_output=True, text=True, cwd=REPOSITORY, timeout=120)
-    assert result.returncode == 1, result.stdout + result.stderr   # the stub fails some
+    assert result.returncode == 1, result.stdout + result.stderr   # straight through: fails
     assert "FAIL scenario: one robot in the way [0/2]" in result.stdout
     assert "touched the obstacle robot at (0.00, 0.00)" in result.stdout
     replay = tmp_path / "pics" / "move_to-scenario_one.gif"

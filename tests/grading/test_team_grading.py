@@ -175,10 +175,12 @@ def test_the_reference_team_wins_and_the_stub_and_a_wrong_team_score_clearly_les
     checks = {name: grade(out, name)["checks"][0] for name in ("reference", "stub", "own_goal")}
     assert match_points(checks["reference"])[2] == 3.0, checks["reference"]["reason"]
     assert checks["reference"]["label"] == "pass"
-    for name in ("stub", "own_goal"):
-        ours, theirs, points = match_points(checks[name])
-        assert ours == 0 and points == 0.0, checks[name]["reason"]  # no win, no shot on target
-        assert checks[name]["label"] == "fail", checks[name]["reason"]   # no fault: just weak
+    ours, theirs, points = match_points(checks["own_goal"])
+    assert ours == 0 and points == 0.0, checks["own_goal"]["reason"]  # no win, no shot
+    assert checks["own_goal"]["label"] == "fail", checks["own_goal"]["reason"]  # just weak
+    # The untouched stub plays no match at all: 0 points, "not attempted" (attempt.py).
+    assert (checks["stub"]["points"], checks["stub"]["label"]) == (0.0, "not attempted")
+    assert "you have not changed" in checks["stub"]["reason"]
     stub = grade(out, "stub")
     assert any("roles.py is missing" in note for note in stub["notes"])
 

@@ -22,18 +22,16 @@ needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewra
 
 FILES = {"turn": "turning.py", "roles": "role_assignment.py", "game": "game_layer.py"}
 MAX = {"turn": 19, "roles": 20, "game": 19}
-# (exercise, student) -> (score, faults). The stubs: turn's returns 0.0 and None (the ball at
-# the centre, the already-facing case and the parameter checks, outside the region, pass:
-# 1 + 1 + 1); roles' returns 0 and "" (nothing passes); game's keeps the state (every check
-# has a case that changes it, and its run returns [], an illegal output).
+# (exercise, student) -> (score, faults). The untouched stubs score nothing, labelled "not
+# attempted" (framework/grading/attempt.py), whatever their defaults would pass.
 EXPECTED = {
-    ("turn", "correct"): 19, ("turn", "stub"): 3,
+    ("turn", "correct"): 19, ("turn", "stub"): (0, ["not attempted"]),
     # no wrap: the short way, the random situations and a heading beyond 2 pi fail
     ("turn", "no_wrap"): 19 - 2 - 4 - 1,
-    ("roles", "correct"): 20, ("roles", "stub"): 0,
+    ("roles", "correct"): 20, ("roles", "stub"): (0, ["not attempted"]),
     # the goalkeeper ranked with the field players: that check and the random situations fail
     ("roles", "gk_ranked"): 20 - 2 - 4 - 2,
-    ("game", "correct"): 19, ("game", "stub"): (0, ["illegal output"]),
+    ("game", "correct"): 19, ("game", "stub"): (0, ["not attempted"]),
     # normal start always plays on: the normal start, the sequence, every pair and the random
     # sequences fail
     ("game", "start_plays_on"): 19 - 2 - 2 - 4 - 3,
