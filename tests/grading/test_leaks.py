@@ -238,3 +238,53 @@ def test_the_untouched_team_stub_plays_no_match_and_scores_0(tmp_path):
         doc = grade(tmp_path / "out", student)
         assert doc["score"] == 0 and doc["faults"] == ["not attempted"], doc["checks"]
         assert doc["seconds"] < 10     # no match was played
+
+
+def test_the_stub_rule_ignores_formatting_imports_and_aliases_but_not_code(tmp_path):
+    from framework.grading import attempt
+
+    stub = (REPOSITORY / "exercises" / "kicking.py").read_text()
+    (tmp_path / "kicking.py").write_text("# my notes\n\n" + stub.replace("# YOUR CODE HERE",
+                                                                        "# TODO")
+                                         + "\n\n\nfrom framework.world.units import wrap_angle\n"
+                                         + "x = wrap_angle\n")
+    assert attempt.not_attempted(tmp_path, ("kicking.py",))
+    (tmp_path / "kicking.py").write_text(stub + "\n\ndef helper():\n    return 1\n")
+    assert not attempt.not_attempted(tmp_path, ("kicking.py",))
+    (tmp_path / "kicking.py").unlink()
+    assert attempt.not_attempted(tmp_path, ("kicking.py",))      # missing: the stub is used
+
+
+def test_in_a_release_the_stub_rule_reads_the_shipped_stubs_json(tmp_path, monkeypatch):
+    """In a release exercises/ is the student's working copy; stubs.json is the stub."""
+    from framework.grading import attempt
+
+    stub = (REPOSITORY / "exercises" / "kicking.py").read_text()
+    (tmp_path / "stubs.json").write_text(json.dumps({"kicking.py": stub}))
+    monkeypatch.setattr(attempt, "STUBS_FILE", tmp_path / "stubs.json")
+    edited = tmp_path / "edited"
+    edited.mkdir()
+    (edited / "kicking.py").write_text(stub.replace("# YOUR CODE HERE", "x = 1  # mine", 1))
+    assert not attempt.not_attempted(edited, ("kicking.py",))
+    assert attempt.not_attempted(edited, ("safety.py",))         # not in it: missing, the stub
+    (edited / "kicking.py").write_text(stub)
+    assert attempt.not_attempted(edited, ("kicking.py",))
+
+
+def test_own_functions_are_the_defs_lambdas_and_their_aliases():
+    from framework.grading.attempt import own_functions
+
+    source = ("import numpy as np\n"
+              "def f(x):\n    return x\n"
+              "g = h = f\n"
+              "k = lambda x: x\n"
+              "import other\n"
+              "m = other.m\n"
+              "def n():\n    pass\n"
+              "from exercises.mine import n\n"
+              "def p():\n    pass\n"
+              "from exercises.mine import *\n"
+              "def q():\n    pass\n")
+    assert own_functions(source) == {"q"}
+    assert own_functions(source.rsplit("from exercises.mine import *", 1)[0]) == {
+        "f", "g", "h", "k", "p"}
