@@ -151,3 +151,24 @@ def test_a_match_without_role_faults_says_so(tmp_path):
     result = play_match(MatchConfig(blue=str(team), yellow=str(team), duration_s=0.5), None)
     assert result.faults and not any(result.faults.values())
     assert "no role errors (10 clients reported)" in summary(result)
+
+
+def test_a_realtime_match_stops_at_once_too(tmp_path):
+    import threading
+
+    config = MatchConfig(blue="simple", yellow="simple", duration_s=2.0, realtime=True,
+                         connect_timeout_s=60.0, client_command=exits_at_once)
+    box: dict = {}
+
+    def play() -> None:   # in a thread: another test's event loop may be running in this one
+        try:
+            play_match(config, tmp_path)
+        except ClientsFailed as error:
+            box["error"] = error
+
+    started = time.monotonic()
+    thread = threading.Thread(target=play)
+    thread.start()
+    thread.join(timeout=60)
+    assert time.monotonic() - started < 20
+    assert "blue-2 (exit status 3)" in str(box["error"])
