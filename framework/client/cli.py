@@ -15,6 +15,7 @@ import subprocess
 import sys
 import time
 
+from framework.paths import layout
 from framework.world.state import Team
 
 log = logging.getLogger("kickoff.client")
@@ -55,8 +56,8 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
     from framework.client.world import DEFEND_SIDES
     from framework.world.field import FIELD_NAMES
     parser.add_argument("--team", required=True, metavar="PATH",
-                        help="the team: a folder with team.toml, or solutions, exercises, "
-                             "baseline")
+                        help=f"the team: a folder with team.toml, or one of "
+                             f"{', '.join(layout().named_teams)}")
     parser.add_argument("--color", required=True, choices=[team.value for team in Team],
                         help="our colour")
     parser.add_argument("--server", type=_server, default=_server(DEFAULT_SERVER),
@@ -116,7 +117,8 @@ def register(commands, bench_targets) -> None:
                     "robots received in real matches: decoding the see, the four layers, "
                     "encoding the com.")
     bench.add_argument("--team", default=None, metavar="PATH",
-                       help="the team to time (default solutions; with --replay, the team "
+                       help=f"the team to time (default {layout().default_blue}; with "
+                            f"--replay, the team "
                             "each recording was made with)")
     bench.add_argument("--replay", nargs="+", metavar="FILE",
                        help="replay these recordings (kickoff client --record, kickoff match "
@@ -402,7 +404,7 @@ def run_bench(args: argparse.Namespace) -> int:
             print(f"kickoff bench client: {error}", file=sys.stderr)
             return 2
     else:
-        spec = _resolve(args.team or "solutions")
+        spec = _resolve(args.team or layout().default_blue)
         if spec is None:
             return 2
         figures = bench_client(spec, frames=args.frames)

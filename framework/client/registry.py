@@ -56,7 +56,7 @@ class Registry:
                                 f"second one another id")
         if not isinstance(target, str) or not _TARGET.fullmatch(target):
             raise RegistryError(f"{self.kind} {entry_id!r}: the target must be written "
-                                f"'module:attribute' (like 'solutions.roles:AttackerRole' or "
+                                f"'module:attribute' (like 'exercises.roles:AttackerRole' or "
                                 f"'.roles:AttackerRole'), found {target!r}")
         self._targets[entry_id] = target
 

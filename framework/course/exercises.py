@@ -107,7 +107,8 @@ class Region:
     defaults: tuple[str, ...]
 
 
-EXERCISE_HEADER = "# Your exercise: write your code where it says YOUR CODE HERE; the rest is given."
+EXERCISE_HEADER = (
+    "# Your exercise: write your code where it says YOUR CODE HERE; the rest is given.")
 """The first line of a generated file with solution regions: it speaks to the student."""
 GIVEN_HEADER = "# Given: this file works as it is; read it, use it, change it if you need to."
 """The first line of a generated file without solution regions."""

@@ -11,9 +11,9 @@ What a sandboxed process gets (kind ``"bwrap"``, the grader's default):
 * **a file-system view** made by bubblewrap (Debian package ``bubblewrap``): read-only ``/usr``,
   the Python installation and the virtual environment, the framework's ``framework/``,
   ``sim/`` and ``firmware/`` packages under ``/kickoff``, a private ``/tmp``, and one writable
-  folder ``/submission`` holding a *copy* of this submission's files. The repository itself, so
-  ``solutions/``, ``instructor/`` (the hidden tests), other submissions and the grade files, is
-  not in the view at all;
+  folder ``/submission`` holding a *copy* of this submission's files. The rest of the checkout
+  (the reference team, the hidden checks, other submissions, the grade files) is not in the
+  view at all;
 * **an unprivileged user**: when the grader runs as root, bubblewrap sets up the view as root and
   the code then runs as uid/gid ``60000 + slot`` with every capability dropped and
   ``no_new_privs`` set (``setpriv``); one uid per parallel job, so the process limit counts each

@@ -56,7 +56,7 @@ class MatchConfig:
     """One match.
 
     Attributes:
-        blue: the blue team: a folder, or ``solutions``, ``exercises``, ``baseline``.
+        blue: the blue team: a folder, or a team folder's name (``kickoff.toml``).
         yellow: the yellow team.
         seed: the match seed; the simulator's draws and every client's seed derive from it.
         duration_s: simulated playing time, split into two halves (the 2010 rules play 2 x 10

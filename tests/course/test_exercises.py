@@ -12,11 +12,11 @@ import pytest
 
 from framework.course.exercises import (
     EXERCISES_DIR,
+    GENERATED_HEADERS,
     SOLUTIONS_DIR,
     ExerciseError,
     check_up_to_date,
     generate,
-    GENERATED_HEADERS,
     header_line,
     strip_solutions,
 )
