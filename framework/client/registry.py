@@ -140,6 +140,6 @@ def _not_found(module_name: str, package: str | None, error: ModuleNotFoundError
                 f"{module_name.lstrip('.').replace('.', '/')}.py next to team.toml); create "
                 f"it or correct the name")
     return (f"module {missing!r} not found: {wanted!r} is neither an installed package nor a "
-            f"module on the Python path (a course release has no solutions/, for one). To "
+            f"module on the Python path (only the team folders of this checkout are). To "
             f"use code of your own, put it in the team's folder and write the target with a "
             f"leading dot ('.module:Class', inside the team)")

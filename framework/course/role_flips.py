@@ -8,7 +8,7 @@ client's RoleID that changed, and counts, for each team, how often a robot's rol
 changed: in all, and when it changed in "In play" (where the role table decides; outside it
 the rank alone does).
 
-``kickoff tournament --team solutions --seeds 2 --duration 60 --roles`` plays each seed twice
+``kickoff tournament --team exercises --seeds 2 --duration 60 --roles`` plays each seed twice
 (the team blue, then yellow) against the baseline and prints, per match, the role changes per
 robot per minute of the team and of the other one.
 """

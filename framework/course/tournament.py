@@ -1,9 +1,8 @@
 """Play a team against an opponent over several seeds, with sides swapped, and report.
 
-``kickoff tournament --team solutions --seeds 10 --duration 60`` (or ``--team exercises`` for a
-student's own team). For every seed two matches are played, one with the team as blue and one as
-yellow (blue defends +x in the first half, so the ends are
-swapped as well). Each match goes through the whole stack (``kickoff match``: simulator, server,
+``kickoff tournament --team exercises --seeds 10 --duration 60`` (any team folder or name).
+For every seed two matches are played, one with the team as blue and one as yellow (blue
+defends +x in the first half, so the ends are swapped as well). Each match goes through the whole stack (``kickoff match``: simulator, server,
 one client process per robot, lockstep, deterministic for a seed). Prints a Markdown table and
 writes ``OUT/tournament.json`` plus every match's ``result.json`` under ``OUT/``.
 """
