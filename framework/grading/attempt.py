@@ -11,8 +11,9 @@ Two rules, both decided by the grader from the submitted source, never by the st
 * **own functions**: the names a submission binds last with a ``def`` (or a ``lambda``, or
   ``name = own_function``) at the top level of the exercise file. A graded function bound any
   other way (imported, assigned from another module's attribute) is ``not your code``: the
-  call is not made and the check earns nothing. The sandboxed child also compares each
-  function's ``__module__`` and ``co_filename`` with the student's module
+  call is not made and the check earns nothing; so is a ``def`` whose whole body returns the
+  same function of an import (``return units.wrap_angle(a)``). The sandboxed child also
+  compares each function's ``__module__`` and ``co_filename`` with the student's module
   (:mod:`framework.grading.child`), which catches ``globals()`` tricks; that side is
   untrusted, this side is not.
 
@@ -134,6 +135,7 @@ def own_functions(source: str) -> set[str] | None:
     except (SyntaxError, ValueError):
         return None
     own: set[str] = set()
+    imported: dict[str, str] = {}   # name bound by an import -> the name it imports
 
     def bound_names(target: ast.AST) -> list[str]:
         return [node.id for node in ast.walk(target) if isinstance(node, ast.Name)]
@@ -141,11 +143,15 @@ def own_functions(source: str) -> set[str] | None:
     def visit(statements: list[ast.stmt]) -> None:
         for statement in statements:
             if isinstance(statement, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                own.add(statement.name)
+                if _forwards(statement, imported):
+                    own.discard(statement.name)
+                else:
+                    own.add(statement.name)
             elif isinstance(statement, ast.ClassDef):
                 own.discard(statement.name)
             elif isinstance(statement, (ast.Import, ast.ImportFrom)):
                 for alias in statement.names:
+                    imported[alias.asname or alias.name.split(".")[0]] = alias.name
                     if alias.name == "*":
                         own.clear()  # it may rebind any name
                     own.discard((alias.asname or alias.name).split(".")[0])
@@ -179,6 +185,30 @@ def own_functions(source: str) -> set[str] | None:
                 visit(statement.finalbody)
     visit(tree.body)
     return own
+
+
+def _forwards(function: ast.FunctionDef | ast.AsyncFunctionDef, imported: dict[str, str]) -> bool:
+    """True for a ``def name(...)`` whose whole body returns a call of the same name from an
+    import: ``return units.wrap_angle(a)`` in ``def wrap_angle(a)``, or of an imported
+    function of that name under another name (a wrapper around shipped code)."""
+    body = function.body
+    if body and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant):
+        body = body[1:]
+    if len(body) != 1 or not isinstance(body[0], ast.Return):
+        return False
+    call = body[0].value
+    if not isinstance(call, ast.Call):
+        return False
+    callee = call.func
+    if isinstance(callee, ast.Attribute):
+        root = callee.value
+        while isinstance(root, ast.Attribute):
+            root = root.value
+        return (callee.attr == function.name and isinstance(root, ast.Name)
+                and root.id in imported)
+    if isinstance(callee, ast.Name) and callee.id in imported:
+        return imported[callee.id].rsplit(".", 1)[-1] == function.name
+    return False
 
 
 def not_attempted_reason(files: tuple[str, ...] | None) -> str:

@@ -286,5 +286,11 @@ def test_own_functions_are_the_defs_lambdas_and_their_aliases():
               "from exercises.mine import *\n"
               "def q():\n    pass\n")
     assert own_functions(source) == {"q"}
+    wrappers = ("from framework.world import units\n"
+                "from framework.world.units import wrap_angle as _w\n"
+                "def wrap_angle(a):\n    \"mine\"\n    return units.wrap_angle(a)\n"
+                "def face_ball(a):\n    return _w(a)\n"    # a helper of another name: fine
+                "def bearing(a):\n    return units.bearing(a) + 1\n")
+    assert own_functions(wrappers) == {"face_ball", "bearing"}
     assert own_functions(source.rsplit("from exercises.mine import *", 1)[0]) == {
         "f", "g", "h", "k", "p"}
