@@ -10,23 +10,15 @@ the other team takes a set play and takes its own.
 
 from __future__ import annotations
 
-HALT = frozenset("HhtT")
-PREPARE = frozenset("kKpP")
-TAKE = frozenset("fFiI ")
-PLAY_ON = frozenset("s")
+NAMED_STATES = {**dict.fromkeys("HhtT", "halt"), **dict.fromkeys("kKpP", "pre_set_play"),
+                **dict.fromkeys("fFiI ", "set_play"), "s": "in_play"}
+"""Referee character -> the state it names; any other character: out of play (a stop, a period,
+a goal, a card, a cancel: keep away)."""
 
 
 def referee_state(state: str, char: str) -> str:
     """The state a referee character names (``state`` is not looked at)."""
-    if char in HALT:
-        return "halt"
-    if char in PREPARE:
-        return "pre_set_play"
-    if char in TAKE:
-        return "set_play"
-    if char in PLAY_ON:
-        return "in_play"
-    return "out_of_play"  # a stop, a period, a goal, a card, a cancel: keep away
+    return NAMED_STATES.get(char, "out_of_play")
 
 
-__all__ = ["referee_state"]
+__all__ = ["NAMED_STATES", "referee_state"]

@@ -32,6 +32,10 @@ from __future__ import annotations
 
 STATES = ("halt", "out_of_play", "pre_set_play", "set_play", "in_play")
 
+STAND_IN = {"H": "halt", "h": "halt", "t": "halt", "T": "halt", " ": "in_play", "s": "in_play"}
+"""Where the stub starts: the client's simple stand-in game layer (halt, play on, and "out of
+play" for every other character). It never prepares or takes a set play; replace it."""
+
 
 def next_state(state: str, char: str) -> str:
     """The state after referee character ``char`` arrives in ``state``.
@@ -43,7 +47,7 @@ def next_state(state: str, char: str) -> str:
     if state not in STATES:
         raise ValueError(f"unknown game state {state!r}; the states are {', '.join(STATES)}")
     # BEGIN SOLUTION
-    # DEFAULT: return "halt" if char in "HhtT" else "in_play" if char in " s" else "out_of_play"
+    # DEFAULT: return STAND_IN.get(char, "out_of_play")
     if char in ("H", "h", "t", "T"):
         return "halt"
     if char in ("S", "1", "2", "o", "O", "a", "z", "g", "G"):

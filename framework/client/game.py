@@ -12,7 +12,7 @@ state              meaning for the robots
 =================  ===========================================================================
 
 Which state each legacy referee character leads to is the team's own game layer (the game-layer
-exercise, ``solutions/game_layer.py``; the table of ``docs/client.md`` is its specification),
+exercise, ``game_layer.py``; the table of ``docs/client.md`` is its specification),
 named in ``[game]`` of the team's ``team.toml`` and called here. A team without one gets
 :func:`simple_game_state`, a deliberately crude stand-in. Besides the referee, one thing moves
 the game on, whatever the team's layer: in ``SET_PLAY`` the ball is in play once it has moved
@@ -111,9 +111,13 @@ class GameInfo:
 NextState = Callable[[str, str], str]
 """A team's game layer: ``next_state(state, char) -> state``, the states written as the
 :class:`GameState` values (``"halt"``, ``"out_of_play"``, ...) and ``char`` a legacy referee
-character (the game-layer exercise's signature, ``solutions/game_layer.py``)."""
+character (the signature of the game-layer exercise's ``next_state``)."""
 
 STATE_NAMES = tuple(state.value for state in GameState)
+
+
+_STAND_STILL = frozenset("HhtT")
+_PLAY_ON = frozenset(" s")
 
 
 def simple_game_state(state: str, char: str) -> str:
@@ -125,11 +129,9 @@ def simple_game_state(state: str, char: str) -> str:
     It never visits ``"pre_set_play"`` or ``"set_play"``: such a team walks to no kick-off
     position and takes no set play. The exercise's checks reject it.
     """
-    if char in ("H", "h", "t", "T"):
+    if char in _STAND_STILL:
         return GameState.HALT.value
-    if char in (" ", "s"):
-        return GameState.IN_PLAY.value
-    return GameState.OUT_OF_PLAY.value
+    return GameState.IN_PLAY.value if char in _PLAY_ON else GameState.OUT_OF_PLAY.value
 
 
 class GameLayer:

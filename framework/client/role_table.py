@@ -326,7 +326,7 @@ def simple_rank(number: int, distances: Sequence[tuple[int, float]]) -> int:
 @dataclass(frozen=True)
 class RoleFunctions:
     """A team's four conditions: the role-assignment exercise's functions
-    (``solutions/role_assignment.py``), plain numbers in and out, named in ``[role_table]`` of
+    (``role_assignment.py``), plain numbers in and out, named in ``[role_table]`` of
     its ``team.toml``. The defaults are the framework's deliberately simple stand-ins."""
 
     ball_area: BallArea = simple_area

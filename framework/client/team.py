@@ -205,13 +205,13 @@ def resolve_team(team: str | Path) -> TeamSpec:
 
 
 _SIGNATURES = {
-    "next_state": "(state: str, char: str) -> str, like solutions/game_layer.py",
-    "ball_area": "(ball_x_m, field_length_m, area_ends) -> int, like "
-                 "solutions/role_assignment.py",
-    "distance_class": "(distance_m, conditions) -> str, like solutions/role_assignment.py",
-    "relation": "(our_distances, their_distances, near_m) -> str, like "
-                "solutions/role_assignment.py",
-    "rank": "(number, distances) -> int, like solutions/role_assignment.py",
+    "next_state": "(state: str, char: str) -> str, the exercise of game_layer.py",
+    "ball_area": "(ball_x_m, field_length_m, area_ends) -> int, the exercise of "
+                 "role_assignment.py",
+    "distance_class": "(distance_m, conditions) -> str, the exercise of role_assignment.py",
+    "relation": "(our_distances, their_distances, near_m) -> str, the exercise of "
+                "role_assignment.py",
+    "rank": "(number, distances) -> int, the exercise of role_assignment.py",
 }
 
 
