@@ -2,9 +2,10 @@
 
 ``kickoff tournament --team exercises --seeds 10 --duration 60`` (any team folder or name).
 For every seed two matches are played, one with the team as blue and one as yellow (blue
-defends +x in the first half, so the ends are swapped as well). Each match goes through the whole stack (``kickoff match``: simulator, server,
-one client process per robot, lockstep, deterministic for a seed). Prints a Markdown table and
-writes ``OUT/tournament.json`` plus every match's ``result.json`` under ``OUT/``.
+defends +x in the first half, so the ends are swapped as well). Each match goes through the
+whole stack (``kickoff match``: simulator, server, one client process per robot, lockstep,
+deterministic for a seed). Prints a Markdown table and writes ``OUT/tournament.json`` plus every
+match's ``result.json`` under ``OUT/``.
 """
 
 from __future__ import annotations

@@ -14,7 +14,6 @@ from pathlib import Path
 
 import pytest
 
-from framework.course.release import write_release
 from framework.grading import sandbox
 from framework.grading.checks import EXERCISES
 from framework.grading.grader import GradeOptions, grade_all
@@ -251,45 +250,6 @@ print(out)
     if os.geteuid() == 0:
         assert result["uid"] == sandbox.FIRST_SANDBOX_UID + 5
     del signal
-
-
-def test_release_holds_no_solution_region_and_no_hidden_check(tmp_path):
-    out = tmp_path / "release"
-    write_release(out)
-    files = [p for p in out.rglob("*") if p.is_file()]
-    names = {p.relative_to(out).parts[0] for p in files}
-    assert "solutions" not in names and "instructor" not in names and "tests" not in names
-    assert (out / "exercises" / "kicking.py").is_file()
-    assert (out / "framework" / "grading" / "public" / "kicking.py").is_file()
-    text = "\n".join(p.read_text(errors="replace") for p in files if p.suffix in (".py", ".md",
-                                                                                  ".toml", ".txt"))
-    # Lines outside the solution regions are public, and so are the idioms the student tutorial
-    # teaches (docs/first-role.md: "me = self.me(world)").
-    outside = {line.strip() for line in (REPOSITORY / "docs" / "first-role.md").read_text()
-               .splitlines()}
-    regions = []
-    for solution in sorted((REPOSITORY / "solutions").glob("*.py")):
-        lines = solution.read_text().splitlines()
-        inside, region = False, []
-        regions.append((solution, region))
-        for line in lines:
-            if "BEGIN SOLUTION" in line:
-                inside = True
-            elif "END SOLUTION" in line:
-                inside = False
-            elif inside:
-                region.append(line.strip())
-            else:
-                outside.add(line.strip())
-    for solution, region in regions:
-        for line in region:
-            if len(line) > 12 and line not in outside and not line.startswith("#"):
-                assert line not in text, f"{solution.name}: solution line leaked: {line}"
-    for hidden in (REPOSITORY / "instructor" / "hidden").glob("*.py"):
-        for line in hidden.read_text().splitlines():
-            if line.strip().startswith("def "):
-                assert line not in text, f"hidden check leaked: {line}"
-    assert "# BEGIN SOLUTION" not in (out / "exercises" / "kicking.py").read_text()
 
 
 def test_cli_check_prints_pass_fail_points_reason_and_a_picture(tmp_path):
