@@ -28,8 +28,8 @@ wrong target is a :class:`TeamError` naming the line); a section or an entry lef
 framework's deliberately simple stand-in (:func:`framework.client.game.simple_game_state`,
 :data:`framework.client.role_table.SIMPLE_CONDITIONS`), which the exercises' checks reject.
 
-Wherever a team is expected, :func:`resolve_team` accepts a folder path or one of the names
-``solutions``, ``exercises``, ``baseline`` (the folders of that name in the repository).
+Wherever a team is expected, :func:`resolve_team` accepts a folder path or the name of one of
+the checkout's team folders (``kickoff.toml``'s ``[teams] named``, e.g. ``exercises``).
 """
 
 from __future__ import annotations
@@ -47,11 +47,12 @@ from pathlib import Path
 from framework.client.game import NextState, simple_game_state
 from framework.client.registry import Registry, RegistryError
 from framework.client.role_table import GOALKEEPER, SIMPLE_CONDITIONS, RoleFunctions, role_table
-from framework.paths import REPOSITORY
+from framework.paths import REPOSITORY, layout
 
 __all__ = ["NAMED_TEAMS", "TeamError", "TeamSpec", "resolve_team"]
 
-NAMED_TEAMS = ("solutions", "exercises", "baseline")
+NAMED_TEAMS = layout().named_teams
+"""The team folders of this checkout that are accepted by name (``kickoff.toml``)."""
 MANIFEST = "team.toml"
 
 
@@ -121,8 +122,7 @@ def _import_package(folder: Path) -> str:
 
 
 def resolve_team(team: str | Path) -> TeamSpec:
-    """Find a team by name (``solutions``, ``exercises``, ``baseline``) or folder, and read its
-    manifest.
+    """Find a team by name (one of :data:`NAMED_TEAMS`) or folder, and read its manifest.
 
     Raises:
         TeamError: no such folder, no manifest, or a manifest entry that is wrong.
