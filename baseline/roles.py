@@ -2,7 +2,7 @@
 
 Deliberately simple and deterministic (no randomness, no memory): a yardstick, not a rival.
 Uses only ``framework.student``. Frame: ours, we attack +x. Its measured strength (against the
-reference team, 20 seeded matches with sides swapped) is in ``docs/reference-team.md``.
+reference team, 20 seeded matches with sides swapped) is what ``kickoff tournament`` measures.
 """
 
 from __future__ import annotations

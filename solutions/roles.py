@@ -32,7 +32,7 @@ near an area they brake early, turn slowly, and back out of its clearance band w
 
 Frame: ours, as always: we attack +x (see framework.student).
 
-The team exercise (``exercises/roles.py``, docs/grading.md): the parts marked ``YOUR CODE
+The team exercise (``exercises/roles.py``, docs/start.md): the parts marked ``YOUR CODE
 HERE`` are yours -- where each role stands (``home``) and what it does in play (``play``; the
 goalkeeper's place and clearance in its ``tick``), the shared decisions ``receive`` (the
 reflective kick) and ``shoot_or_pass``, and how our kicker takes our set plays (``set_play``;

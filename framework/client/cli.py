@@ -274,6 +274,11 @@ def run_client(args: argparse.Namespace) -> int:
         print(f"kickoff client: --number {args.number}: a RoboNum is 1-{field.robots_per_team} "
               f"on the {args.field} field", file=sys.stderr)
         return 2
+    if spec.goalkeeper is not None and spec.goalkeeper > field.robots_per_team:
+        print(f"kickoff client: {spec.path / 'team.toml'}: goalkeeper = {spec.goalkeeper}, but "
+              f"a team has robots 1-{field.robots_per_team} on the {args.field} field; give "
+              f"one of them, or 0 for no goalkeeper", file=sys.stderr)
+        return 2
     color = Team(args.color)
     brain = RobotBrain(spec, color, args.number, field, seed=args.seed,
                        defend_positive=DEFEND_SIDES[args.defend],

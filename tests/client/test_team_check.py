@@ -115,3 +115,17 @@ def test_borrowing_solutions_where_there_is_none_says_what_is_true(tmp_path, mon
     assert "module 'solutions" in message and "not found" in message
     assert "neither an installed package nor a module on the Python path" in message
     assert "leading dot" in message and "check the spelling" not in message
+
+
+def test_a_goalkeeper_the_field_has_no_robot_for_stops_the_client(tmp_path):
+    """goalkeeper = 9 on the 2010 field (robots 1-5) used to play with nobody in goal."""
+    import subprocess
+
+    folder = team(tmp_path, {})
+    manifest = folder / "team.toml"
+    manifest.write_text("goalkeeper = 9\n" + manifest.read_text())
+    done = subprocess.run([sys.executable, "-m", "framework.client", "--team", str(folder),
+                           "--color", "blue", "--number", "1", "--server", "127.0.0.1:9",
+                           "--duration", "0.1"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 2
+    assert "goalkeeper = 9" in done.stderr and "robots 1-5" in done.stderr

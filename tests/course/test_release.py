@@ -68,6 +68,25 @@ def test_the_mention_finder_can_fail(tmp_path):
                                   "b.py:1: # instructor/hidden/x.py"]
 
 
+CITED_PAGE = re.compile(r"\b(docs/[\w./-]+\.md)\b")
+
+
+def test_every_page_the_release_cites_is_in_the_release(release):
+    """A student follows a reference to docs/X.md and finds it (the course team's pages stay
+    home, so nothing shipped may send a student to them)."""
+    missing = []
+    for path in text_files(release):
+        for number, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+            for page in CITED_PAGE.findall(line):
+                if not (release / page).is_file():
+                    missing.append(f"{path.relative_to(release)}:{number}: {page}")
+    for page in (release / "docs").rglob("*.md"):
+        for link in re.findall(r"\]\(([\w./-]+\.md)(?:#[\w-]*)?\)", page.read_text()):
+            if not (page.parent / link).resolve().is_file():
+                missing.append(f"{page.relative_to(release)}: link {link}")
+    assert missing == []
+
+
 def test_course_team_regions_are_cut_from_the_pages():
     page = "a\n<!-- course-team -->\nsecret\n<!-- /course-team -->\nb\n"
     assert student_text(page) == "a\nb\n"
