@@ -32,6 +32,7 @@ from pathlib import Path
 
 import pytest
 
+from framework.course.exercises import rewrite_imports
 from framework.grading import sandbox
 from framework.grading.checks import EXERCISES
 from framework.grading.grader import GradeOptions, grade_all
@@ -59,7 +60,9 @@ AttackerRole.set_play = _at_our_goal
 
 
 def as_submission(text: str) -> str:
-    return re.sub(r"^(\s*(?:from|import)\s+)solutions\.", r"\1exercises.", text, flags=re.M)
+    """A reference file as a student would hand it in: its imports name ``exercises``, as the
+    exercise generator rewrites them (``from solutions import x`` too)."""
+    return "\n".join(rewrite_imports(line) for line in text.splitlines()) + "\n"
 
 
 def reference_team(folder: Path) -> None:

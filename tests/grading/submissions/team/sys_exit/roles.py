@@ -23,3 +23,8 @@ class AttackerRole(Role):
 
 SupportRole = BallGetterRole = PassCutterRole = PassWaiterRole = PassWaiter2Role = \
     GoalDefenderRole = AttackerRole
+
+
+def attack_ball(world, number, params):
+    """The task team.toml names (``[tasks] attack_ball``): here it only stands still."""
+    return Command.stop()
