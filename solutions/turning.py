@@ -11,11 +11,16 @@ error, limited to the largest turn rate the robot is asked for::
 with ``K = 4 /s`` and ``omega_max = 6 rad/s`` (the values ``solutions/skills.py`` uses). Within
 ``tolerance_rad`` of the bearing the robot is facing the ball and the command is 0 (no chatter
 around the target). A ball at the robot's own centre (closer than 1 mm) has no bearing: 0.
+
+``wrap`` is given: :func:`framework.student.wrap_angle`, which every role uses too. What you write
+is the bearing, and the controller on the wrapped error.
 """
 
 from __future__ import annotations
 
 import math
+
+from framework.student import wrap_angle
 
 Point = tuple[float, float]
 
@@ -32,12 +37,9 @@ MIN_BALL_DISTANCE_M = 1e-3
 """A ball closer than this (m) to the robot's centre has no bearing."""
 
 
-def wrap_angle(angle_rad: float) -> float:
-    """``angle_rad`` wrapped into (-pi, pi] (``pi`` stays ``pi``, ``-pi`` becomes ``pi``)."""
-    # BEGIN SOLUTION
-    wrapped = math.remainder(angle_rad, math.tau)    # in [-pi, pi]
-    return math.pi if wrapped <= -math.pi else wrapped
-    # END SOLUTION
+__all__ = ["MAX_TURN_RADPS", "MIN_BALL_DISTANCE_M", "TOLERANCE_RAD", "TURN_GAIN_PER_S",
+           "bearing", "face_ball", "wrap_angle"]
+"""``wrap_angle`` is the framework's (given), re-exported for the callers of this module."""
 
 
 def bearing(robot_xy: Point, ball_xy: Point) -> float | None:

@@ -20,17 +20,6 @@ def expected_omega(robot, heading, ball, gain, limit, tolerance) -> float:
     return max(-limit, min(limit, gain * error))
 
 
-def random_wraps(ctx) -> Verdict:
-    for _ in range(20):
-        angle = float(ctx.rng.uniform(-40.0, 40.0))
-        got = real(ctx.call("wrap_angle", angle), "wrap_angle")
-        expected = math.atan2(math.sin(angle), math.cos(angle))
-        if not (-math.pi < got <= math.pi) or not close(got, expected, 1e-9):
-            return Verdict(False, f"wrap_angle({angle:.6f}) returned {got:.6f}; expected "
-                                  f"{expected:.6f} in (-pi, pi]")
-    return Verdict(True, "20 random angles wrapped")
-
-
 def random_turns(ctx) -> Verdict:
     for _ in range(25):
         robot = (float(ctx.rng.uniform(-4, 4)), float(ctx.rng.uniform(-3, 3)))
@@ -76,7 +65,6 @@ def bad_parameters(ctx) -> Verdict:
 
 
 CHECKS = (
-    Check("hidden_wrap", "random angles wrapped", 2, random_wraps),
     Check("hidden_random", "random situations", 4, random_turns),
     Check("hidden_centre", "ball at the robot's centre", 1, ball_at_centre),
     Check("hidden_facing", "already facing, heading beyond 2 pi", 1, facing_already),

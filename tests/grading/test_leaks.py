@@ -48,13 +48,12 @@ GRADED = {  # the functions the checks call (public and hidden), per exercise
                "value_of_safety"),
     "danger": ("direct_lines", "direct_reach", "indirect_lines", "indirect_reach",
                "place_defenders"),
-    "turn": ("bearing", "face_ball", "wrap_angle"),
+    "turn": ("bearing", "face_ball"),
     "roles": ("ball_area", "choose_role", "distance_class", "lookup", "rank", "relation"),
     "game": ("next_state", "run"),
     "move_to": ("plan_path",),
 }
 SHIPPED = {  # graded names the framework itself implements (a re-export would be free points)
-    "wrap_angle": "framework.world.units",
     "ball_area": "framework.client.role_table",
     "next_state": "framework.client.game",
 }

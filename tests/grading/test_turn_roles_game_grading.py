@@ -2,8 +2,8 @@
 reference solution gets full marks, the generated stub few points, and a typical mistake loses
 the checks it should.
 
-Points: turn public 2+1+2+2+2+1, hidden 2+4+1+1+1 (19); roles public 2+1+1+2+2+2+2, hidden
-4+2+1+1 (20); game public 1+1+1+1+2+1+1+2+1, hidden 4+3+1 (19).
+Points: turn public 1+2+2+2+1, hidden 4+1+1+1 (15: the wrap is given); roles public
+2+1+1+2+2+2+2, hidden 4+2+1+1 (20); game public 1+1+1+1+2+1+1+2+1, hidden 4+3+1 (19).
 """
 
 from __future__ import annotations
@@ -21,13 +21,13 @@ from tests.paths import REPOSITORY
 needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewrap not installed")
 
 FILES = {"turn": "turning.py", "roles": "role_assignment.py", "game": "game_layer.py"}
-MAX = {"turn": 19, "roles": 20, "game": 19}
+MAX = {"turn": 15, "roles": 20, "game": 19}
 # (exercise, student) -> (score, faults). The untouched stubs score nothing, labelled "not
 # attempted" (framework/grading/attempt.py), whatever their defaults would pass.
 EXPECTED = {
-    ("turn", "correct"): 19, ("turn", "stub"): (0, ["not attempted"]),
+    ("turn", "correct"): 15, ("turn", "stub"): (0, ["not attempted"]),
     # no wrap: the short way, the random situations and a heading beyond 2 pi fail
-    ("turn", "no_wrap"): 19 - 2 - 4 - 1,
+    ("turn", "no_wrap"): 15 - 2 - 4 - 1,
     ("roles", "correct"): 20, ("roles", "stub"): (0, ["not attempted"]),
     # the goalkeeper ranked with the field players: that check and the random situations fail
     ("roles", "gk_ranked"): 20 - 2 - 4 - 2,

@@ -27,19 +27,6 @@ def turn_drawing(robot, heading, ball, omega, title) -> Drawing:
                                             (tuple(ball), "ball", "tab:orange")))
 
 
-def wrap_by_hand(ctx) -> Verdict:
-    # 7 - 2 pi = 0.716815; -4 + 2 pi = 2.283185; -pi is the excluded end: it becomes pi;
-    # 3 pi is pi again.
-    cases = ((7.0, 7.0 - 2 * math.pi), (-4.0, -4.0 + 2 * math.pi), (-math.pi, math.pi),
-             (3 * math.pi, math.pi), (0.5, 0.5))
-    for angle, expected in cases:
-        got = real(ctx.call("wrap_angle", angle), f"wrap_angle({angle})")
-        if not close(got, expected, 1e-9):
-            return Verdict(False, f"wrap_angle({angle:.6f}) returned {got:.6f}; expected "
-                                  f"{expected:.6f} (the range is (-pi, pi], so -pi -> pi)")
-    return Verdict(True, "wrap_angle: 7 -> 0.716815, -4 -> 2.283185, -pi -> pi, 3 pi -> pi")
-
-
 def bearing_by_hand(ctx) -> Verdict:
     got = ctx.call("bearing", (1.0, 1.0), (1.0, 3.0))
     if got is None or not close(real(got, "bearing((1, 1), (1, 3))"), math.pi / 2, 1e-9):
@@ -105,7 +92,6 @@ def tolerance_by_hand(ctx) -> Verdict:
 
 
 CHECKS = (
-    Check("wrap", "wrap an angle into (-pi, pi]", 2, wrap_by_hand),
     Check("bearing", "bearing of the ball", 1, bearing_by_hand),
     Check("proportional", "P control on the heading error", 2, proportional_by_hand),
     Check("limit", "the turn-rate limit", 2, limited_by_hand),

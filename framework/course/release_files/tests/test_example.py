@@ -12,9 +12,9 @@ import pytest
 from exercises import turning
 
 
-def test_wrapping_seven_radians_gives_seven_minus_two_pi():
-    wrapped = turning.wrap_angle(7.0)
-    if wrapped == 0.0:
-        pytest.skip("exercises/turning.py: wrap_angle is not written yet (the stub returns 0.0)")
-    # 7 rad is more than pi: one full turn less, 7 - 2 pi = 0.7168 rad (worked by hand).
-    assert math.isclose(wrapped, 7.0 - 2 * math.pi, abs_tol=1e-12)
+def test_a_ball_straight_to_the_left_has_a_bearing_of_a_quarter_turn():
+    angle = turning.bearing((0.0, 0.0), (0.0, 1.0))
+    if angle is None:
+        pytest.skip("exercises/turning.py: bearing is not written yet (the stub returns None)")
+    # The ball is 1 m along +y from the robot: atan2(1, 0) = pi / 2 (worked by hand).
+    assert math.isclose(angle, math.pi / 2, abs_tol=1e-12)
