@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.util
+import os
 import sys
 
 from framework import __version__
@@ -44,7 +45,14 @@ def main(argv: list[str] | None = None) -> int:
     """Run ``kickoff`` with ``argv`` (default: the command line); returns the exit status."""
     args = build_parser().parse_args(argv)
     setup_logging(args.log_level, args.log_format)
-    return int(args.run(args))
+    try:
+        return int(args.run(args))
+    except BrokenPipeError:
+        # The reader went away (kickoff check turn | head): stop quietly, as a Unix filter does.
+        # Python would report the failed flush of stdout at exit, so point it at /dev/null.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@ import sys
 import pytest
 
 from framework.cli import build_parser
+from tests.paths import REPOSITORY
 
 KICKOFF = [sys.executable, "-m", "framework.cli"]
 
@@ -147,3 +148,16 @@ def test_run_as_batch_work_puts_a_process_in_the_batch_class_or_says_it_could_no
         child.kill()
         child.wait()
     assert run_as_batch_work(child.pid) is False  # gone: refused, no exception
+
+
+def test_a_reader_that_stops_early_gets_no_traceback(tmp_path):
+    """``kickoff check turn | head -1``: the checks go on printing after the reader is gone."""
+    (tmp_path / "turning.py").write_text((REPOSITORY / "exercises" / "turning.py").read_text()
+                                         .replace("# YOUR CODE HERE", "x = 1  # mine", 1))
+    process = subprocess.Popen(KICKOFF + ["check", "turn", "--dir", str(tmp_path), "--pictures",
+                                          str(tmp_path / "pictures")],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, cwd=tmp_path)
+    process.stdout.readline()
+    process.stdout.close()          # as head does after its line
+    _, errors = process.communicate(timeout=300)
+    assert b"Traceback" not in errors and b"BrokenPipeError" not in errors, errors.decode()
