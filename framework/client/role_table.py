@@ -365,16 +365,18 @@ class ConditionCaller:
             "possessed_m": config.possessed_m, "near_m": config.near_m,
             "middle_m": config.middle_m})
 
-    def _fault(self, what: str, call: str, problem: str) -> None:
+    def _fault(self, what: str, call: Callable[[], str], problem: str) -> None:
         self.faults += 1
         if self.on_fault is not None:
             function = getattr(self.functions, what)
             name = getattr(function, "__qualname__", what)
-            self.on_fault(f"the role condition {name}({call}) {problem}; the robot takes the "
+            self.on_fault(f"the role condition {name}({call()}) {problem}; the robot takes the "
                           f"simple stand-in's value this frame. Fix {what} so that it "
                           f"{_FIXES[what]} (docs/algorithms/role-assignment.md)")
 
-    def _call(self, what: str, call: str, *args: object) -> object:
+    # ``call`` describes the arguments for a fault's message; it is a function so that the
+    # text is only made when there is a fault, not for every call of every frame.
+    def _call(self, what: str, call: Callable[[], str], *args: object) -> object:
         try:
             return getattr(self.functions, what)(*args)
         except Exception as error:
@@ -383,7 +385,9 @@ class ConditionCaller:
 
     def area(self, ball_x_m: float, field_length_m: float) -> int:
         """The ball's area by the team's ``ball_area``."""
-        call = f"{ball_x_m:.3f}, {field_length_m}, {list(self.config.area_ends)}"
+        def call() -> str:
+            return f"{ball_x_m:.3f}, {field_length_m}, {list(self.config.area_ends)}"
+
         answer = self._call("ball_area", call, ball_x_m, field_length_m, self.config.area_ends)
         if isinstance(answer, int) and not isinstance(answer, bool) and answer in AREAS:
             return answer
@@ -393,7 +397,9 @@ class ConditionCaller:
 
     def distance(self, distance_m: float) -> Distance:
         """The robot's distance class by the team's ``distance_class``."""
-        call = f"{distance_m:.3f}, {dict(self.thresholds)}"
+        def call() -> str:
+            return f"{distance_m:.3f}, {dict(self.thresholds)}"
+
         answer = self._call("distance_class", call, distance_m, self.thresholds)
         if isinstance(answer, str) and answer in _DISTANCE_NAMES:
             return Distance(answer)
@@ -404,7 +410,9 @@ class ConditionCaller:
     def relation(self, our_distances: Sequence[float], their_distances: Sequence[float],
                  near_m: float) -> Relation:
         """Which team is near the ball by the team's ``relation``."""
-        call = f"{len(our_distances)} of ours, {len(their_distances)} of theirs, {near_m:.3f}"
+        def call() -> str:
+            return f"{len(our_distances)} of ours, {len(their_distances)} of theirs, {near_m:.3f}"
+
         answer = self._call("relation", call, tuple(our_distances), tuple(their_distances),
                             near_m)
         if isinstance(answer, str) and answer in _RELATION_NAMES:
@@ -416,7 +424,9 @@ class ConditionCaller:
     def rank(self, number: int, distances: Sequence[tuple[int, float]]) -> int:
         """The rank of robot ``number`` among ``distances`` by the team's ``rank``."""
         pairs = tuple(distances)
-        call = f"{number}, {[(n, round(d, 3)) for n, d in pairs]}"
+        def call() -> str:
+            return f"{number}, {[(n, round(d, 3)) for n, d in pairs]}"
+
         answer = self._call("rank", call, number, pairs)
         if isinstance(answer, int) and not isinstance(answer, bool) and (
                 0 <= answer < len(pairs)):
