@@ -9,16 +9,15 @@ from __future__ import annotations
 import math
 
 from framework.grading.checks import Check, Verdict, close, pair, real
-from framework.grading.public.danger import (
-    GOAL_POINTS,
-    T_DELAY,
-    V_PASS,
-    V_SHOT,
-    P,
-    Q,
-    danger_drawing,
-    reach,
-)
+from framework.grading.public.danger import GOAL_POINTS, P, danger_drawing
+
+# Table 4 and our q (m): a (m/s^2), t_delay (s), v_bmax and v_bpass (m/s).
+A, T_DELAY, V_SHOT, V_PASS, Q = 2.627, 0.149, 10.0, 5.0, 0.8
+
+
+def reach(time_s: float) -> float:
+    """a t^2 / 2, or 0 for t <= 0 (Eqs. 17, 18); kept out of the public checks the release ships."""
+    return 0.0 if time_s <= 0 else A * time_s * time_s / 2.0
 
 
 def random_reaches(ctx) -> Verdict:

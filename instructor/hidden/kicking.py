@@ -5,9 +5,19 @@ from __future__ import annotations
 import math
 
 from framework.grading.checks import Check, Verdict, real
-from framework.grading.public.kicking import eq15_gap, kick_drawing
+from framework.grading.public.kicking import kick_drawing
 
 LIMIT = math.radians(85.0)
+E1, E2, A = 0.65, 0.34, 2.0  # the paper's e1, e2 and a (m/s), section 6.2
+
+
+def eq15_gap(theta: float, phi: float, v: float) -> float:
+    """By how much (rad) a ball kicked with front direction theta misses phi (Eq. 15).
+
+    Written out here, in the hidden checks the release does not ship, so that no file a student
+    has computes what the exercise asks for.
+    """
+    return theta + math.atan2(E1 * v * math.sin(theta), E2 * v * math.cos(theta) + A) - phi
 
 
 def random_cases(ctx) -> Verdict:

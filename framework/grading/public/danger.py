@@ -12,14 +12,9 @@ import math
 
 from framework.grading.checks import Check, Drawing, Verdict, close, pair, real
 
-A, T_DELAY, V_SHOT, V_PASS, P, Q = 2.627, 0.149, 10.0, 5.0, 1.0, 0.8
+P = 1.0  # our p (m), the weight of a direct line
 GOAL_X, HALF_MOUTH = -3.025, 0.35
 GOAL_POINTS = tuple((GOAL_X, -HALF_MOUTH + 0.0875 * i) for i in range(9))
-
-
-def reach(time_s: float) -> float:
-    """a t^2 / 2, or 0 for t <= 0 (Eqs. 17, 18)."""
-    return 0.0 if time_s <= 0 else A * time_s * time_s / 2.0
 
 
 def danger_drawing(ball, values, title, defenders=()) -> Drawing:

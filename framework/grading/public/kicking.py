@@ -10,24 +10,25 @@ import math
 
 from framework.grading.checks import Check, Drawing, Verdict, close, pair, real
 
-E1, E2, A = 0.65, 0.34, 2.0
+# phi = 0.8, v = 2: the root of g found by bisection (scipy.optimize.brentq on [0, 0.8], to
+# 1e-15) when this check was written; g(0.5447437143210495) = 0 to double precision.
+PHI, SPEED, THETA_ROOT = 0.8, 2.0, 0.5447437143210495
 
 
-def eq15_gap(theta: float, phi: float, v: float) -> float:
-    """By how much (rad) a ball kicked with front direction theta misses phi (Eq. 15)."""
-    return theta + math.atan2(E1 * v * math.sin(theta), E2 * v * math.cos(theta) + A) - phi
+def kick_drawing(phi: float, v: float, theta: float | None, title: str,
+                 root: float | None = None) -> Drawing:
+    """Ball coming in along +x towards the robot at the origin; r points to +x.
 
-
-def kick_drawing(phi: float, v: float, theta: float | None, title: str) -> Drawing:
-    """Ball coming in along +x towards the robot at the origin; r points to +x."""
+    ``root`` is a front direction known to solve Eq. 15 for this phi and v, drawn for comparison.
+    """
     segments = [((1.0, 0.0), (0.0, 0.0), f"incoming ball, {v:g} m/s", "tab:blue"),
                 ((0.0, 0.0), (math.cos(phi), math.sin(phi)), "wanted direction phi", "tab:green")]
+    if root is not None:
+        segments.append(((0.0, 0.0), (0.5 * math.cos(root), 0.5 * math.sin(root)),
+                         "a front direction that works", "tab:gray"))
     if theta is not None and math.isfinite(theta):
         segments.append(((0.0, 0.0), (0.5 * math.cos(theta), 0.5 * math.sin(theta)),
                          "your front direction theta", "tab:red"))
-        out = theta + math.atan2(E1 * v * math.sin(theta), E2 * v * math.cos(theta) + A)
-        segments.append(((0.0, 0.0), (0.9 * math.cos(out), 0.9 * math.sin(out)),
-                         "where the ball goes", "tab:orange"))
     return Drawing(title, tuple(segments), (((0.0, 0.0), "robot", "black"),))
 
 
@@ -49,29 +50,29 @@ def residual_zero_straight_back(ctx) -> Verdict:
 
 
 def derivative_matches_slope(ctx) -> Verdict:
-    # The derivative of g at theta = 0.4, v = 2.5, checked against a central difference of g.
-    h = 1e-6
-    slope = (eq15_gap(0.4 + h, 0.0, 2.5) - eq15_gap(0.4 - h, 0.0, 2.5)) / (2 * h)
+    # g'(theta) = 1 + (N' D - N D') / (N^2 + D^2) at theta = 0.4, v = 2.5, with N = 1.625 sin 0.4
+    # = 0.632805, D = 0.85 cos 0.4 + 2 = 2.782902, N' = 1.625 cos 0.4 = 1.496724 and
+    # D' = -0.85 sin 0.4 = -0.331006: g'(0.4) = 1.537103 (a central difference agrees to 1e-11).
     got = real(ctx.call("eq15_residual_derivative", 0.4, 2.5), "eq15_residual_derivative")
-    if close(got, slope, 1e-5):
-        return Verdict(True, f"g'(0.4) = {got:.6f} matches the slope of Eq. 15")
-    return Verdict(False, f"eq15_residual_derivative(0.4, 2.5) returned {got:.6f}; the slope of "
-                          f"g at 0.4 is {slope:.6f}")
+    if close(got, 1.5371033, 1e-5):
+        return Verdict(True, f"g'(0.4) = {got:.6f} matches the slope of Eq. 15 worked by hand")
+    return Verdict(False, f"eq15_residual_derivative(0.4, 2.5) returned {got:.6f}; by hand "
+                          f"g'(0.4) = 1 + (N'D - ND')/(N^2 + D^2) = 1.537103, with N and D the "
+                          f"numerator and denominator of the atan2 in Eq. 15")
 
 
 def solver_satisfies_eq15(ctx) -> Verdict:
-    phi, v = 0.8, 2.0
-    solution = ctx.call("solve_reflective_kick", phi, v)
+    solution = ctx.call("solve_reflective_kick", PHI, SPEED)
     theta = real(getattr(solution, "theta_rad", None), "solve_reflective_kick(...).theta_rad")
     converged = getattr(solution, "converged", None)
-    gap = eq15_gap(theta, phi, v)
-    drawing = kick_drawing(phi, v, theta, f"phi = {phi}, v = {v} m/s")
-    if converged is True and abs(gap) < 1e-6:
-        return Verdict(True, f"theta = {theta:.5f} rad sends the ball to phi (misses by "
-                             f"{gap:.1e} rad)", drawing)
-    return Verdict(False, f"theta = {theta:.5f} rad (converged={converged}) misses phi = {phi} "
-                          f"by {gap:.4f} rad; Newton's step is theta - g(theta)/g'(theta)",
-                   drawing)
+    miss = math.remainder(theta - THETA_ROOT, math.tau)
+    drawing = kick_drawing(PHI, SPEED, theta, f"phi = {PHI}, v = {SPEED} m/s", THETA_ROOT)
+    if converged is True and abs(miss) < 1e-6:
+        return Verdict(True, f"theta = {theta:.5f} rad sends the ball to phi (off the root "
+                             f"by {abs(miss):.1e} rad)", drawing)
+    return Verdict(False, f"solve_reflective_kick({PHI}, {SPEED}) gave theta = {theta:.5f} rad "
+                          f"(converged={converged}); the root of Eq. 15 is near 0.5447 rad. "
+                          f"Newton's step is theta - g(theta)/g'(theta)", drawing)
 
 
 def reflect_ball_by_hand(ctx) -> Verdict:
