@@ -474,31 +474,42 @@ def ranking(distances: Mapping[int, float], fresh: Mapping[int, int],
 
 
 def kept_distance_class(distance_m: float, config: RoleTableConfig, previous: Distance | None,
-                        fresh: Distance) -> Distance:
+                        fresh: Distance, classify: Callable[[float], Distance]) -> Distance:
     """The distance class, with hysteresis: the team's ``fresh`` class, except that
-    ``previous`` is kept while the distance is not past either of its boundaries by that
-    boundary's margin (``class_margins_m``)."""
+    ``previous`` is kept while the team's own ``classify`` still gives it for the distance moved
+    back by the margin of the boundary crossed (``class_margins_m``).
+
+    Only the order of the classes is known here, never where their boundaries are: those are the
+    team's (the roles exercise). Moving out from ``previous`` crosses its outer boundary, whose
+    margin is ``class_margins_m[previous]``; moving in crosses its inner one, the margin before.
+    """
     if previous is None or previous is fresh:
         return fresh
-    index = list(Distance).index(previous)
-    bounds, margins = config.class_bounds, config.class_margins_m
-    above_low = index == 0 or distance_m > bounds[index - 1] - margins[index - 1]
-    below_high = index == len(bounds) or distance_m <= bounds[index] + margins[index]
-    return previous if above_low and below_high else fresh
+    order = list(Distance)
+    index = order.index(previous)
+    if order.index(fresh) > index:
+        probe = distance_m - config.class_margins_m[min(index, len(config.class_margins_m) - 1)]
+    else:
+        probe = distance_m + config.class_margins_m[index - 1]
+    return previous if probe != distance_m and classify(probe) is previous else fresh
 
 
 def kept_ball_area(ball_x_m: float, field_length_m: float, config: RoleTableConfig,
-                   previous: int | None, fresh: int) -> int:
+                   previous: int | None, fresh: int, area_of: Callable[[float], int]) -> int:
     """The ball's area, with hysteresis: the team's ``fresh`` area, except that ``previous`` is
-    kept while the ball is not past either of its ends by ``area_margin_m``."""
+    kept while the team's own ``area_of`` still gives it for the ball moved back by
+    ``area_margin_m`` (towards where it came from).
+
+    Where the areas end is the team's to say (the roles exercise); this only knows that areas
+    are numbered from our goal line, so that a higher area means the ball moved forward.
+    """
     if previous is None or previous == fresh:
         return fresh
-    fraction = (ball_x_m + field_length_m / 2.0) / field_length_m
-    margin = config.area_margin_m / field_length_m
-    ends = config.area_ends
-    above_start = previous == 0 or fraction >= ends[previous - 1] - margin
-    below_end = previous == len(ends) or fraction < ends[previous] + margin
-    return previous if above_start and below_end else fresh
+    margin = config.area_margin_m
+    if margin <= 0.0:
+        return fresh
+    probe = ball_x_m - margin if fresh > previous else ball_x_m + margin
+    return previous if area_of(probe) == previous else fresh
 
 
 def _near_shift(previous: bool | None, margin_m: float) -> float:
@@ -552,9 +563,10 @@ def remembered_conditions(number: int, ball: Vec2, our_positions: Mapping[int, V
     ours_near = relation in (Relation.OURS, Relation.BOTH)
     theirs_near = relation in (Relation.THEIRS, Relation.BOTH)
     distance = kept_distance_class(distances[number], config, memory.distance,
-                                   conditions.distance(distances[number]))
+                                   conditions.distance(distances[number]), conditions.distance)
     area = kept_ball_area(ball.x, field_length_m, config, memory.area,
-                          conditions.area(ball.x, field_length_m))
+                          conditions.area(ball.x, field_length_m),
+                          lambda x: conditions.area(x, field_length_m))
     return (RoleConditions(rank, relation, distance, area),
             RoleMemory(order, distance, area, ours_near, theirs_near))
 

@@ -17,6 +17,7 @@ from framework.client.role_table import (
     RoleTableConfig,
     load_role_table,
     ranking,
+    remembered_conditions,
     role_table,
 )
 from framework.client.role_table import assign_role as framework_assign_role
@@ -337,6 +338,41 @@ def test_the_ball_area_changes_only_past_the_margin():
     frames = [(Vec2(x, 0.0), {2: Vec2(x, 1.0)}) for x in (1.98, 2.03, 2.10, 2.13, 1.95, 1.90)]
     assert play_frames(2, frames) == ["BG", "BG", "BG", "AT1", "AT1", "BG"]
     assert play_frames(2, frames, memory=False) == ["BG", "AT1", "AT1", "AT1", "BG", "BG"]
+
+
+def test_the_hysteresis_follows_the_teams_own_boundaries_not_the_tables():
+    # A team whose areas end at x = 0 (area 2 behind the halfway line, area 3 in front) and
+    # whose "near" ends at 1.0 m, far from the table's 2.0165 m and 0.50 m: the framework keeps
+    # an area or class only by asking the team's functions again at the ball (or distance)
+    # moved back by the margin (area 0.10 m, near/middle 0.05 m), so the margins sit around the
+    # team's boundaries. Worked by hand:
+    #   ball x:  -0.05  0.05  0.09  0.11  -0.05  -0.11
+    #   fresh:    2     3     3     3      2      2
+    #   kept:     2     2     2     3      3      2      (x - 0.10 < 0 keeps 2; x + 0.10 > 0 keeps 3)
+    def area(ball_x_m, field_length_m, area_ends):
+        return 2 if ball_x_m < 0.0 else 3
+
+    def distance(distance_m, thresholds):
+        return "near" if distance_m <= 1.0 else "middle"
+
+    config = role_table().config
+    caller = ConditionCaller(RoleFunctions(area, distance), config)
+    memory, areas = RoleMemory(), []
+    for x in (-0.05, 0.05, 0.09, 0.11, -0.05, -0.11):
+        found, memory = remembered_conditions(2, Vec2(x, 0.0), {2: Vec2(x, 3.0)}, [], LENGTH,
+                                              caller, None, memory)
+        areas.append(found.area)
+    assert areas == [2, 2, 2, 3, 3, 2]
+    #   d:       0.98  1.03  1.06  0.97  0.94
+    #   fresh:   near  mid   mid   near  near
+    #   kept:    near  near  mid   mid   near   (d - 0.05 <= 1.0 keeps near; d + 0.05 > 1.0 mid)
+    memory, classes = RoleMemory(), []
+    for d in (0.98, 1.03, 1.06, 0.97, 0.94):
+        found, memory = remembered_conditions(2, Vec2(0.0, 0.0), {2: Vec2(0.0, d)}, [], LENGTH,
+                                              caller, None, memory)
+        classes.append(found.distance.value)
+    assert classes == ["near", "near", "middle", "middle", "near"]
+    assert caller.faults == 0
 
 
 def test_with_no_memory_the_conditions_are_the_plain_ones():

@@ -197,6 +197,8 @@ def test_a_role_over_its_cpu_budget_is_interrupted_and_the_robot_stands_still(tm
     used = time.process_time() - started
     assert com.vel_mmps == 0.0
     assert brain.stats["role.over-budget"] == 1
-    assert 0.04 < used < 1.0                      # stopped near its 50 ms, not left running
+    # stopped near its 50 ms, not left running; the kernel samples CPU time by scheduler tick,
+    # so on a loaded machine the timer may fire a tick or three early (38.7 ms seen)
+    assert 0.025 < used < 1.0
     com, _ = brain.on_see(frame)                  # the next frame plays normally
     assert com.vel_mmps == pytest.approx(1000.0)
