@@ -75,6 +75,12 @@ def _number(node: Node, what: str) -> float:
 
 def _integer(node: Node, what: str, low: int, high: int) -> int:
     if isinstance(node, Atom) and not node.quoted and _INTEGER.fullmatch(node.text):
+        # Count the digits before converting: Python refuses to turn more than 4300 digits
+        # into an int (with a plain ValueError), and no field needs more than its bounds have.
+        digits = len(node.text.lstrip("+-").lstrip("0"))
+        if digits > len(str(max(abs(low), abs(high)))):
+            raise _fail(node, f"{what} must be between {low} and {high}, found a number of "
+                              f"{digits} digits")
         value = int(node.text)
         if low <= value <= high:
             return value

@@ -108,7 +108,7 @@ class ServerCore:
         self.overrides: dict[tuple[Team, int], RobotCommand] = {}
         self._vision_clock_offset: float | None = None
         self._radio_sequence = {team: 0 for team in Team}
-        self._complaints: collections.Counter = collections.Counter()
+        self._complaints: dict[tuple[str, str], _Complaints] = {}
 
     # --- time -------------------------------------------------------------------------------
 
@@ -124,7 +124,10 @@ class ServerCore:
         try:
             packet = decode_wrapper(data, source=source)
         except InputError as error:
-            self._reject("vision.rejected", source, error)
+            self._reject("vision.rejected", source, error, now)
+            return
+        except Exception as error:  # a decoder bug: counted and logged, never fatal
+            self._internal_error("vision.rejected.internal", source, error, now)
             return
         if packet.geometry is not None:
             self.vision_geometry = packet.geometry
@@ -215,7 +218,10 @@ class ServerCore:
                 state = decode_referee(data)
                 chars = self.referee.feed_modern(state)
         except InputError as error:
-            self._reject("referee.rejected", source, error)
+            self._reject("referee.rejected", source, error, now)
+            return []
+        except Exception as error:  # a decoder bug: counted and logged, never fatal
+            self._internal_error("referee.rejected.internal", source, error, now)
             return []
         time_s = _round(self.server_time(now), 3)
         outputs: list[Send] = []
@@ -243,13 +249,28 @@ class ServerCore:
     # --- clients ------------------------------------------------------------------------------
 
     def on_datagram(self, address: Address, data: bytes, now: float) -> list[Send]:
-        """A datagram from a client. Returns the replies (init, errors, relayed ``say``)."""
+        """A datagram from a client. Returns the replies (init, errors, relayed ``say``).
+
+        Nothing a client sends makes this raise, in real time and in lockstep alike: bad input
+        is refused with a typed error, and an error of the server's own (a bug) is counted as
+        ``client.rejected.internal`` and logged with its traceback (sparsely, as any
+        complaint), and the datagram is dropped.
+        """
         self.counters["client.datagrams"] += 1
+        try:
+            return self._on_datagram(address, data, now)
+        except Exception as error:
+            self._internal_error("client.rejected.internal", f"client {format_address(address)}",
+                                 error, now)
+            return []
+
+    def _on_datagram(self, address: Address, data: bytes, now: float) -> list[Send]:
         session = self.sessions.get(address)
         try:
             message = msg.decode_client(data)
         except InputError as error:
-            self._reject("client.rejected.malformed", f"client {format_address(address)}", error)
+            self._reject("client.rejected.malformed", f"client {format_address(address)}", error,
+                         now)
             return self._error(session, "bad-message", str(error.reason if error.position is None
                                                               else f"{error.reason} (at "
                                                                    f"character {error.position})"))
@@ -259,10 +280,10 @@ class ServerCore:
             return self._on_init(address, message, now)
         if session is None:
             self.counters["client.rejected.no-session"] += 1
-            self._complain("client.rejected.no-session", address,
+            self._complain("client.rejected.no-session", f"client {format_address(address)}",
                            f"client {format_address(address)} sent ({message.HEAD} ...) "
                            f"without a session; a client must send (init ...) first and use "
-                           f"the same socket afterwards")
+                           f"the same socket afterwards", now)
             return []
         if isinstance(message, msg.Com):
             session.command = RobotCommand(
@@ -329,7 +350,11 @@ class ServerCore:
                 reason: str) -> list[Send]:
         self.counters[f"client.rejected.{code}"] += 1
         probe = Session(0, address, init.team, init.number, init.name, init.version, now, now)
-        self.sessions.record(self.server_time(now), "refused", probe, reason)
+        event = self.sessions.record(self.server_time(now), "refused", probe, reason,
+                                     logged=False)
+        # A flood of init requests is logged like any refused input: once a second per source.
+        self._complain(f"client.rejected.{code}", f"client {format_address(address)}",
+                       event.describe(), now)
         # Version 1 has no refusal message (the seed never acknowledges); version 2 gets one.
         if init.version >= 2:
             return [Send(address, msg.Error(code, reason).encode())]
@@ -415,17 +440,57 @@ class ServerCore:
 
     # --- bad input ----------------------------------------------------------------------------
 
-    def _reject(self, counter: str, source: str, error: InputError) -> None:
+    def _reject(self, counter: str, source: str, error: InputError, now: float) -> None:
         self.counters[counter] += 1
-        self._complain(counter, source, str(error if error.source else error.with_source(source)))
+        self._complain(counter, source,
+                       str(error if error.source else error.with_source(source)), now)
 
-    def _complain(self, counter: str, who, text: str) -> None:
-        """Log a rejected input; a flood from one source is logged sparsely (always counted)."""
-        if len(self._complaints) > 10000:  # bound the memory a spoofing flood can take
-            self._complaints.clear()
-        key = (counter, str(who))
-        self._complaints[key] += 1
-        count = self._complaints[key]
-        if count <= 3 or count % 1000 == 0:
-            suffix = f" (seen {count} times)" if count > 3 else ""
-            log.warning(text + suffix, extra={"event": counter})
+    def _internal_error(self, counter: str, source: str, error: Exception, now: float) -> None:
+        self.counters[counter] += 1
+        self._complain(counter, source,
+                       f"{source}: the server failed on this input ({type(error).__name__}: "
+                       f"{str(error)[:200]}); it was dropped. This is a bug in Kickoff: please "
+                       f"report it with this log", now, error)
+
+    def rejections(self, source: str) -> dict[str, int]:
+        """How many inputs from ``source`` (``"client 127.0.0.1:5000"``, ``"vision ..."``) were
+        refused, by kind (the counter's name); for the last :data:`MAX_COMPLAINT_SOURCES`
+        sources and kinds."""
+        return {kind: entry.total for (kind, who), entry in self._complaints.items()
+                if who == source}
+
+    def _complain(self, counter: str, who: str, text: str, now: float,
+                  error: Exception | None = None) -> None:
+        """Log a refused input at most once per :data:`COMPLAINT_INTERVAL_S` per source and
+        kind, with how many there were since the last line (every one is counted)."""
+        key = (counter, who)
+        entry = self._complaints.get(key)
+        if entry is None:
+            if len(self._complaints) >= MAX_COMPLAINT_SOURCES:
+                self._complaints.clear()  # bound the memory a flood from many ports can take
+            entry = self._complaints[key] = _Complaints()
+        entry.total += 1
+        entry.unreported += 1
+        if entry.reported_at is not None and now - entry.reported_at < COMPLAINT_INTERVAL_S:
+            return
+        if entry.reported_at is not None and entry.unreported > 1:
+            text += (f" ({entry.unreported} such inputs from this source in the last "
+                     f"{now - entry.reported_at:.1f} s, {entry.total} in all)")
+        entry.reported_at = now
+        entry.unreported = 0
+        log.warning(text, extra={"event": counter}, exc_info=error)
+
+
+COMPLAINT_INTERVAL_S = 1.0
+"""A refused input is logged at most once a second per source and kind (always counted)."""
+MAX_COMPLAINT_SOURCES = 10_000
+"""Sources and kinds whose refusals are tracked for the log; beyond, the table starts over."""
+
+
+@dataclass
+class _Complaints:
+    """The refusals of one kind from one source: when the last was logged, how many since."""
+
+    reported_at: float | None = None
+    unreported: int = 0
+    total: int = 0

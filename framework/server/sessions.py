@@ -116,11 +116,15 @@ class SessionTable:
         return self.by_robot.get((team, number))
 
     def record(self, time_s: float, kind: str, session: Session, reason: str = "",
-               address: Address | None = None) -> ConnectionEvent:
+               address: Address | None = None, logged: bool = True) -> ConnectionEvent:
+        """Add an event to the connection log, and to the server's log unless ``logged`` is
+        False (the caller then logs it itself, e.g. at most once a second for a flood)."""
         event = ConnectionEvent(time_s, kind, session.session_id, session.name, session.team,
                                 session.number, format_address(address or session.address),
                                 reason)
         self.events.append(event)
+        if not logged:
+            return event
         level = logging.WARNING if kind in ("lost", "refused") else logging.INFO
         log.log(level, event.describe(), extra={"event": kind, "session": session.session_id,
                                                 "team": session.team.value,
