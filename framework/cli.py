@@ -17,6 +17,7 @@ import sys
 
 from framework import __version__
 from framework.options import setup_logging
+from framework.paths import LayoutError
 
 COMMAND_MODULES: tuple[str, ...] = (
     "framework.server.cli", "sim.cli", "framework.match.cli", "framework.client.cli",
@@ -43,10 +44,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Run ``kickoff`` with ``argv`` (default: the command line); returns the exit status."""
-    args = build_parser().parse_args(argv)
-    setup_logging(args.log_level, args.log_format)
     try:
+        args = build_parser().parse_args(argv)
+        setup_logging(args.log_level, args.log_format)
         return int(args.run(args))
+    except LayoutError as error:
+        # kickoff.toml is the course's own file: say what is wrong in it, not where Python was
+        print(f"kickoff: {error}. Fix kickoff.toml (its comments show each key), or remove it "
+              f"to use the defaults.", file=sys.stderr)
+        return 2
     except BrokenPipeError:
         # The reader went away (kickoff check turn | head): stop quietly, as a Unix filter does.
         # Python would report the failed flush of stdout at exit, so point it at /dev/null.

@@ -90,4 +90,4 @@ def read_layout(path: Path = LAYOUT_FILE) -> CourseLayout:
 @cache
 def layout() -> CourseLayout:
     """This checkout's layout (``kickoff.toml``), read once."""
-    return read_layout()
+    return read_layout(LAYOUT_FILE)

@@ -49,10 +49,20 @@ from framework.client.registry import Registry, RegistryError
 from framework.client.role_table import GOALKEEPER, SIMPLE_CONDITIONS, RoleFunctions, role_table
 from framework.paths import REPOSITORY, layout
 
-__all__ = ["NAMED_TEAMS", "TeamError", "TeamSpec", "resolve_team"]
+__all__ = ["TeamError", "TeamSpec", "resolve_team"]  # and NAMED_TEAMS, read when used
 
-NAMED_TEAMS = layout().named_teams
-"""The team folders of this checkout that are accepted by name (``kickoff.toml``)."""
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    """``NAMED_TEAMS``: the team folders of this checkout accepted by name (``kickoff.toml``).
+
+    Read when first used, not at import, so that a broken kickoff.toml is reported by the
+    command that needs it (framework/cli.py), not as a traceback at start-up.
+    """
+    if name == "NAMED_TEAMS":
+        return layout().named_teams
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 MANIFEST = "team.toml"
 
 
@@ -92,7 +102,7 @@ class TeamSpec:
 
 def _import_package(folder: Path) -> str:
     """Make the team folder importable and return its package name."""
-    for name in NAMED_TEAMS:
+    for name in layout().named_teams:
         if folder == (REPOSITORY / name).resolve():
             if str(REPOSITORY) not in sys.path:
                 sys.path.insert(0, str(REPOSITORY))
@@ -122,23 +132,24 @@ def _import_package(folder: Path) -> str:
 
 
 def resolve_team(team: str | Path) -> TeamSpec:
-    """Find a team by name (one of :data:`NAMED_TEAMS`) or folder, and read its manifest.
+    """Find a team by name (one of ``kickoff.toml``'s named teams) or folder; read its manifest.
 
     Raises:
         TeamError: no such folder, no manifest, or a manifest entry that is wrong.
     """
     text = str(team)
     folder = Path(text)
-    if text in NAMED_TEAMS and not folder.is_dir():
+    by_name = layout().named_teams
+    if text in by_name and not folder.is_dir():
         folder = REPOSITORY / text
     if not folder.is_dir():
-        hint = difflib.get_close_matches(text, NAMED_TEAMS, n=1)
+        hint = difflib.get_close_matches(text, by_name, n=1)
         tip = f" Did you mean {hint[0]!r}?" if hint else ""
-        if text in NAMED_TEAMS:
+        if text in by_name:
             raise TeamError(f"the team {text!r} does not exist yet in this repository "
                             f"({folder} is missing)")
         raise TeamError(f"no team {text!r}: give a team folder (a Python package with "
-                        f"{MANIFEST}) or one of {', '.join(NAMED_TEAMS)}.{tip}")
+                        f"{MANIFEST}) or one of {', '.join(by_name)}.{tip}")
     folder = folder.resolve()
     manifest = folder / MANIFEST
     if not manifest.is_file():

@@ -14,16 +14,12 @@ import math
 import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from framework.grading import attempt
 from framework.grading.runner import StudentFault, StudentSession
 from framework.paths import layout
-
-HIDDEN_CHECKS_DIR = layout().hidden_checks
-"""The hidden checks' folder (None: none, as in a student release)."""
 
 
 @dataclass(frozen=True)
@@ -177,7 +173,9 @@ class Exercise:
     def public_checks(self) -> list[Check]:
         return list(importlib.import_module(self.public_module).CHECKS)
 
-    def hidden_checks(self, folder: Path | None = HIDDEN_CHECKS_DIR) -> list[Check]:
+    def hidden_checks(self) -> list[Check]:
+        """The hidden checks, from the folder ``kickoff.toml`` names (none in a release)."""
+        folder = layout().hidden_checks
         if folder is None:
             return []
         path = folder / f"{self.name}.py"
