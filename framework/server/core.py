@@ -39,6 +39,7 @@ from framework.protocol.referee import (
 from framework.protocol.vision import FieldGeometryInfo, decode_wrapper
 from framework.radio.packet import SLOTS_PER_PACKET, encode_packet
 from framework.server.sessions import Address, Session, SessionTable, format_address
+from framework.server.vision_clock import VisionClockConfig, VisionClocks
 from framework.tracking.kalman import TrackerConfig, WorldTracker
 from framework.tracking.merge import MergeConfig, SVWatcher
 from framework.world.field import FieldGeometry, field_by_name
@@ -75,6 +76,7 @@ class ServerConfig:
         vision_id_base: SSL-Vision pattern id of RoboNum 1; RoboNum n is id ``base + n - 1``.
         merge: the S-V watcher's settings.
         tracker: the Kalman filter's settings.
+        vision_clock: how cameras' capture times are checked (:mod:`.vision_clock`).
         log_size: connection-log lines kept in memory (for the GUI).
     """
 
@@ -83,6 +85,7 @@ class ServerConfig:
     vision_id_base: int = 0
     merge: MergeConfig = dataclass_field(default_factory=MergeConfig)
     tracker: TrackerConfig = dataclass_field(default_factory=TrackerConfig)
+    vision_clock: VisionClockConfig = dataclass_field(default_factory=VisionClockConfig)
     log_size: int = 1000
 
 
@@ -106,7 +109,7 @@ class ServerCore:
         self.world: WorldState = WorldState(0.0, None, ())
         self.vision_geometry: FieldGeometryInfo | None = None
         self.overrides: dict[tuple[Team, int], RobotCommand] = {}
-        self._vision_clock_offset: float | None = None
+        self.vision_clocks = VisionClocks(self.config.vision_clock)
         self._radio_sequence = {team: 0 for team in Team}
         self._complaints: dict[tuple[str, str], _Complaints] = {}
 
@@ -133,11 +136,35 @@ class ServerCore:
             self.vision_geometry = packet.geometry
             self.counters["vision.geometry"] += 1
         if packet.detection is not None:
-            frame = packet.detection
-            # Track in the vision computer's clock; remember how it relates to ours so that the
-            # estimate sent to clients can be predicted to the moment we send it.
-            self._vision_clock_offset = frame.t_capture_s - now
+            # Track in the vision computer's clock (the reference camera's); vision_clocks
+            # knows how it relates to ours, so that the estimate sent to clients can be
+            # predicted to the moment we send it. A frame whose time jumped is dropped.
+            camera = packet.detection.camera_id
+            verdict, frame = self.vision_clocks.check(packet.detection, source, now)
+            if frame is None:
+                counter = f"vision.rejected.{verdict}"
+                self.counters[counter] += 1
+                self._complain(counter, source, self._vision_time_complaint(
+                    verdict, source, camera, packet.detection.t_capture_s, now), now)
+                return
+            if verdict == VisionClocks.RESYNCED:
+                self.counters["vision.resynced"] += 1
+                log.warning("%s: camera %d now follows its new clock (capture time - server "
+                            "time = %.3f s)", source, camera, packet.detection.t_capture_s - now,
+                            extra={"event": "vision.resynced"})
             self.watcher.push(frame)
+
+    def _vision_time_complaint(self, verdict: str, source: str, camera: int, t_capture_s: float,
+                               now: float) -> str:
+        config = self.config.vision_clock
+        if verdict == VisionClocks.TOO_MANY:
+            return (f"{source}: camera {camera} dropped: {config.max_cameras} cameras are "
+                    f"already sending; a camera is forgotten after {config.forget_after_s:g} s "
+                    f"of silence")
+        return (f"{source}: camera {camera}'s frame dropped: its capture time {t_capture_s:.3f} "
+                f"s jumped by more than {config.max_jump_s:g} s against the camera's previous "
+                f"frames and the server's clock; after {config.resync_frames} consistent frames "
+                f"the camera is followed to its new clock")
 
     def vision_frame_complete(self) -> bool:
         """True when every expected camera has delivered a frame not yet merged."""
@@ -156,8 +183,9 @@ class ServerCore:
         if merged is not None:
             self.tracker.update(merged)
             self.counters["vision.frames"] += 1
-        if self._vision_clock_offset is not None:
-            self.world = self.tracker.estimate(now + self._vision_clock_offset)
+        vision_offset = self.vision_clocks.reference_offset_s
+        if vision_offset is not None:
+            self.world = self.tracker.estimate(now + vision_offset)
         if not len(self.sessions):
             return outputs
         time_s = _round(self.server_time(now), 3)
