@@ -168,27 +168,33 @@ def _figure(drawing: Drawing):
     """A matplotlib figure with the static part of ``drawing`` (Agg, no display needed)."""
     import matplotlib
     matplotlib.use("Agg")
+    from matplotlib.artist import Artist
     from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
     from matplotlib.patches import Circle
 
     figure = Figure(figsize=(4.5, 3.5), dpi=80)
     axes = figure.add_subplot()
+    legend: dict[str, Artist] = {}  # label -> the swatch the legend shows for it
     for centre, radius, label, colour in drawing.circles:
-        axes.add_patch(Circle(tuple(centre), radius, color=colour, alpha=0.5, label=label))
+        legend.setdefault(label, axes.add_patch(Circle(tuple(centre), radius, color=colour,
+                                                       alpha=0.5)))
     for points, label, colour in drawing.paths:
         if points:
             xs, ys = zip(*points)
-            axes.plot(xs, ys, "-", color=colour, label=label, lw=1.5)
+            legend.setdefault(label, axes.plot(xs, ys, "-", color=colour, lw=1.5)[0])
     for start, end, label, colour in drawing.segments:
         axes.annotate("", xy=tuple(end), xytext=tuple(start),
                       arrowprops={"arrowstyle": "->", "color": colour, "lw": 2})
-        axes.plot([start[0], end[0]], [start[1], end[1]], color=colour, label=label, lw=0)
+        # an arrow has no legend entry of its own: a line with an arrow head stands for it, and
+        # an invisible line through both ends lets autoscale see the arrow
+        axes.plot([start[0], end[0]], [start[1], end[1]], lw=0)
+        legend.setdefault(label, Line2D([], [], color=colour, lw=2, marker=">", markevery=[-1],
+                                        markersize=5))
     for point, label, colour in drawing.points:
-        axes.plot([point[0]], [point[1]], "o", color=colour, label=label)
-    handles, labels = axes.get_legend_handles_labels()
-    unique = dict(zip(labels, handles))
-    if unique:
-        axes.legend(unique.values(), unique.keys(), fontsize=7, loc="best")
+        legend.setdefault(label, axes.plot([point[0]], [point[1]], "o", color=colour)[0])
+    if legend:
+        axes.legend(list(legend.values()), list(legend.keys()), fontsize=7, loc="best")
     axes.set_aspect("equal", adjustable="datalim")
     axes.autoscale_view()
     axes.set_xlabel("x (m)")
