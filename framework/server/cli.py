@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import dataclasses
 import logging
 import sys
 import time
@@ -68,6 +69,10 @@ def register(commands, bench_targets) -> None:
                         help="field geometry (default ssl2010, the seed's rules)")
     server.add_argument("--client-timeout", type=positive, default=1.0, metavar="S",
                         help="disconnect a client silent for S seconds (default 1.0)")
+    server.add_argument("--silent-stop", type=positive, default=None, metavar="S",
+                        help="command STOP to the robot of a client silent for more than S "
+                             "seconds, keeping its session until --client-timeout (default "
+                             "5 frames, 0.083: the STOP goes out within 100 ms)")
     server.add_argument("--duration", type=positive, default=None, metavar="S",
                         help="stop after S seconds (default: run until Ctrl-C)")
     add_priority_options(server, "the server")
@@ -115,6 +120,8 @@ def run_server(args: argparse.Namespace) -> int:
 
     log = logging.getLogger("kickoff.server")
     config = ServerConfig(field=field_by_name(args.field), client_timeout_s=args.client_timeout)
+    if args.silent_stop is not None:
+        config = dataclasses.replace(config, silent_stop_s=args.silent_stop)
     core = ServerCore(config, start_time=time.monotonic())
     referees = [(url, legacy) for url, legacy in ((args.referee, False), (args.refbox, True))
                 if url is not None]

@@ -44,6 +44,7 @@ from framework.tracking.kalman import TrackerConfig, WorldTracker
 from framework.tracking.merge import MergeConfig, SVWatcher
 from framework.world.field import FieldGeometry, field_by_name
 from framework.world.state import STOP, RobotCommand, Team, WorldState
+from framework.world.timing import FRAME_PERIOD_S
 from framework.world.units import MM_PER_M
 
 log = logging.getLogger("kickoff.server")
@@ -70,9 +71,18 @@ class ServerConfig:
     Attributes:
         field: the field; its ``robots_per_team`` bounds the RoboNum a client may ask for.
         client_timeout_s: a client that sends nothing for this long is disconnected
-            ("communication lost") and its robot stopped. One second is 60 frames: long enough
-            for a client that stalls briefly (garbage collection, a slow planner), short enough
-            that a crashed client's robot stops before it crosses a quarter of the field.
+            ("communication lost") and its robot freed for another client. One second is 60
+            frames: long enough for a client that stalls briefly (garbage collection, a slow
+            planner) to resume its session.
+        silent_stop_s: a client silent for longer than this has its robot commanded STOP
+            from the next radio cycle on, while its session is kept (until
+            ``client_timeout_s``) so that it resumes when it speaks again. 5 frames: with the
+            60 Hz radio cycle the STOP goes out at most 6 frames (100 ms) after the client's
+            last datagram, so a crashed client's robot at 4 m/s coasts 0.4 m, not 4 m.
+        first_com_grace_s: a new session that has not sent its first ``com`` yet is kept
+            this long (instead of ``client_timeout_s``) after its ``init``: a client starting
+            on a loaded machine may take over a second to answer its first ``see``. Its robot
+            gets STOP meanwhile.
         vision_id_base: SSL-Vision pattern id of RoboNum 1; RoboNum n is id ``base + n - 1``.
         merge: the S-V watcher's settings.
         tracker: the Kalman filter's settings.
@@ -82,6 +92,8 @@ class ServerConfig:
 
     field: FieldGeometry = dataclass_field(default_factory=field_by_name)
     client_timeout_s: float = 1.0
+    silent_stop_s: float = 5 * FRAME_PERIOD_S
+    first_com_grace_s: float = 3.0
     vision_id_base: int = 0
     merge: MergeConfig = dataclass_field(default_factory=MergeConfig)
     tracker: TrackerConfig = dataclass_field(default_factory=TrackerConfig)
@@ -111,6 +123,7 @@ class ServerCore:
         self.overrides: dict[tuple[Team, int], RobotCommand] = {}
         self.vision_clocks = VisionClocks(self.config.vision_clock)
         self._radio_sequence = {team: 0 for team in Team}
+        self._silenced: set[int] = set()  # session ids whose robot gets STOP for silence
         self._complaints: dict[tuple[str, str], _Complaints] = {}
 
     # --- time -------------------------------------------------------------------------------
@@ -423,12 +436,16 @@ class ServerCore:
         return [Send(session.address, msg.Error(code, text).encode())]
 
     def _expire_sessions(self, now: float) -> None:
-        deadline = now - self.config.client_timeout_s
+        config = self.config
         for session in self.sessions:
-            if session.last_heard < deadline:
+            timeout = config.client_timeout_s
+            if session.commands_received == 0:  # still starting: its first see may be slow
+                timeout = max(timeout, config.first_com_grace_s)
+            if session.last_heard < now - timeout:
                 self.sessions.record(self.server_time(now), "lost", session,
                                      f"silent for {now - session.last_heard:.2f} s")
                 self.sessions.close(session)
+                self._silenced.discard(session.session_id)
                 self.counters["client.lost"] += 1
 
     def geometry_message(self) -> msg.Geometry:
@@ -443,16 +460,49 @@ class ServerCore:
 
     # --- radio --------------------------------------------------------------------------------
 
-    def command_for(self, team: Team, number: int) -> RobotCommand:
-        """What the robot is told this cycle: a manual override, its client's command, or STOP."""
+    def command_for(self, team: Team, number: int, now: float | None = None) -> RobotCommand:
+        """What the robot is told this cycle: a manual override, its client's command, or STOP.
+
+        With ``now``, a client silent for longer than ``silent_stop_s`` gets STOP: its last
+        command is not repeated while nobody may be at the wheel.
+        """
         override = self.overrides.get((team, number))
         if override is not None:
             return override
         session = self.sessions.owner(team, number)
-        return session.command if session is not None else STOP
+        if session is None:
+            return STOP
+        if now is not None and now - session.last_heard > self.config.silent_stop_s:
+            return STOP
+        return session.command
+
+    def _note_silence(self, now: float) -> None:
+        """Count and log (once per silence) each client whose robot gets STOP for silence."""
+        for session in self.sessions:
+            silent = now - session.last_heard > self.config.silent_stop_s
+            if silent and session.session_id not in self._silenced:
+                self._silenced.add(session.session_id)
+                self.counters["client.silent-stops"] += 1
+                log.warning("client %s silent for %.0f ms: its robot is commanded STOP until it "
+                            "speaks again (its session ends after %g s of silence)",
+                            session.label, (now - session.last_heard) * 1000,
+                            self.config.client_timeout_s, extra={"event": "silent"})
+            elif not silent:
+                self._silenced.discard(session.session_id)
 
     def radio_packets(self, now: float) -> list[RadioOut]:
         """One packet per team (and per page of five robots) with every robot's command."""
+        self._note_silence(now)
+        outputs = self._packets(lambda team, number: self.command_for(team, number, now))
+        # Built, not sent: what reached the radio is counted by the sinks (radio.<team>.sent).
+        self.counters["radio.built"] += len(outputs)
+        return outputs
+
+    def stop_packets(self) -> list[RadioOut]:
+        """The packets for shutting down: every robot of both teams STOP, kicker disarmed."""
+        return self._packets(lambda team, number: STOP)
+
+    def _packets(self, command_of) -> list[RadioOut]:
         outputs = []
         count = self.config.field.robots_per_team
         for team in Team:
@@ -461,9 +511,8 @@ class ServerCore:
             for page in range(math.ceil(count / SLOTS_PER_PACKET)):
                 first = page * SLOTS_PER_PACKET + 1
                 numbers = range(first, min(first + SLOTS_PER_PACKET, count + 1))
-                commands = [self.command_for(team, number) for number in numbers]
+                commands = [command_of(team, number) for number in numbers]
                 outputs.append(RadioOut(team, encode_packet(team, sequence, commands, page)))
-        self.counters["radio.packets"] += len(outputs)
         return outputs
 
     # --- bad input ----------------------------------------------------------------------------

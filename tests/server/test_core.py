@@ -70,6 +70,7 @@ def test_a_taken_robot_is_refused_and_keeps_its_owner(core):
 
 def test_a_restarted_client_on_a_new_port_waits_for_the_old_session_to_end(core):
     core.on_datagram(A, init(name="alice"), 0.0)
+    core.on_datagram(A, b"(com (0 0 0))", 0.0)  # it has played (no grace for a first com)
     restarted = ("127.0.0.1", 41234)
     assert core.on_datagram(restarted, init(name="alice"), 0.5) == []
     assert core.sessions.owner(Team.BLUE, 1).address == A
