@@ -7,6 +7,7 @@ import argparse
 import asyncio
 import dataclasses
 import logging
+import signal
 import sys
 import time
 
@@ -140,17 +141,33 @@ def run_server(args: argparse.Namespace) -> int:
              ", ".join(str(url) for url, _ in referees) or "none", args.radio_blue,
              args.radio_yellow)
     try:
-        stats = asyncio.run(serve_with_gui(server, args))
-    except KeyboardInterrupt:
+        stats = asyncio.run(_serve_until_signal(server, args))
+    except KeyboardInterrupt:  # before the loop's handlers were in place
+        server.stop_reason = "SIGINT"
         stats = server.stats
     except OSError as error:  # the GUI's port
         print(f"kickoff server: {error}", file=sys.stderr)
         return 2
     finally:
-        server.close()
-    log.info("stopped after %d cycles (%d missed); counters: %s", stats.cycles,
-             stats.missed_cycles, dict(sorted(core.counters.items())))
+        server.close()  # the robots' last packets: STOP, kicker disarmed
+    counters = {**core.counters, **server.radio_counters()}
+    log.info("stopped (%s) after %d cycles (%d missed); counters: %s",
+             server.stop_reason or "--duration", stats.cycles, stats.missed_cycles,
+             dict(sorted(counters.items())))
     return 0
+
+
+async def _serve_until_signal(server, args: argparse.Namespace):
+    """Serve until ``--duration`` or SIGINT/SIGTERM, which end the server alike."""
+    loop = asyncio.get_running_loop()
+    signals = (signal.SIGINT, signal.SIGTERM)
+    for signum in signals:
+        loop.add_signal_handler(signum, server.stop, signal.Signals(signum).name)
+    try:
+        return await serve_with_gui(server, args)
+    finally:
+        for signum in signals:
+            loop.remove_signal_handler(signum)
 
 
 def run_demo(args: argparse.Namespace) -> int:

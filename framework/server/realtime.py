@@ -25,6 +25,9 @@ from framework.world.state import Team
 from framework.world.timing import FRAME_PERIOD_S
 
 MAX_DATAGRAM_BYTES = 65535
+STOP_PACKETS_AT_EXIT = 3
+"""Cycles of all-STOP packets (kicker disarmed) the server sends when it stops: one could be
+lost on the air; the robots' own fail-safe stops them 100 ms later anyway."""
 
 log = logging.getLogger("kickoff.server")
 
@@ -86,6 +89,9 @@ class RealtimeServer:
         self._last_frame_at = -1.0
         self._fallback: asyncio.TimerHandle | None = None
         self._stopped: asyncio.Event | None = None
+        self.stop_reason: str | None = None
+        """Why :meth:`run` ended early (``SIGTERM``, ``SIGINT``), or None."""
+        self._stop_packets_sent = False
 
     # --- socket callbacks ----------------------------------------------------------------------
 
@@ -153,10 +159,35 @@ class RealtimeServer:
                 self.core.counters["radio.send-failed"] += 1
                 log.warning("radio for %s: %s", team.value, error)
 
+    def send_stop_packets(self, cycles: int = STOP_PACKETS_AT_EXIT) -> None:
+        """Command every robot STOP, kicker disarmed, for ``cycles`` radio cycles (blocking,
+        one period apart): the last packets the robots get from a stopping server. Once."""
+        if self._stop_packets_sent:
+            return
+        self._stop_packets_sent = True
+        for cycle in range(cycles):
+            if cycle:
+                time.sleep(self.period_s)
+            self._send_radio(self.core.stop_packets())
+
+    def radio_counters(self) -> dict[str, int]:
+        """Packets each team's radio sent and dropped (``radio.blue.sent``, ...)."""
+        counters = {}
+        for team, sink in self.radio.items():
+            for name in ("sent", "dropped"):
+                counters[f"radio.{team.value}.{name}"] = int(getattr(sink, name, 0))
+        return counters
+
+    def stop(self, reason: str = "stopped") -> None:
+        """End :meth:`run` at the next 60 Hz cycle (safe from a signal handler on the loop)."""
+        self.stop_reason = reason
+
     async def _cycle_loop(self, duration_s: float | None) -> None:
         start = self.clock()
         cycle = 0
         while duration_s is None or cycle * self.period_s < duration_s:
+            if self.stop_reason is not None:
+                return
             cycle += 1
             due = start + cycle * self.period_s
             delay = due - self.clock()
@@ -206,6 +237,8 @@ class RealtimeServer:
         return socks
 
     def close(self) -> None:
+        """Send the robots their last packets (STOP), then close every socket and radio."""
+        self.send_stop_packets()
         for sock in self._all_sockets():
             sock.close()
         for sink in self.radio.values():

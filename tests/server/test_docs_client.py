@@ -125,6 +125,8 @@ def test_a_silent_client_is_reported_lost_in_real_time():
         client.sendto(b"(init (version 1) (number 1) (yellow) (global2) (Myname quiet))",
                       server.address)
         assert client.recvfrom(4096)[0] == b"(init 1 1 global2)"
+        # one com, then silence (a session without a first com has a grace period)
+        client.sendto(b"(com (0 0 0))", server.address)
         time.sleep(0.8)
         kinds = [(e.kind, e.name) for e in server.core.sessions.events]
         client.close()
