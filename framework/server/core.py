@@ -38,7 +38,13 @@ from framework.protocol.referee import (
 )
 from framework.protocol.vision import FieldGeometryInfo, decode_wrapper
 from framework.radio.packet import SLOTS_PER_PACKET, encode_packet
-from framework.server.sessions import Address, Session, SessionTable, format_address
+from framework.server.sessions import (
+    Address,
+    ConnectionEvent,
+    Session,
+    SessionTable,
+    format_address,
+)
 from framework.server.vision_clock import VisionClockConfig, VisionClocks
 from framework.tracking.kalman import TrackerConfig, WorldTracker
 from framework.tracking.merge import MergeConfig, SVWatcher
@@ -390,12 +396,16 @@ class ServerCore:
     def _refuse(self, address: Address, init: msg.Init, now: float, code: str,
                 reason: str) -> list[Send]:
         self.counters[f"client.rejected.{code}"] += 1
-        probe = Session(0, address, init.team, init.number, init.name, init.version, now, now)
-        event = self.sessions.record(self.server_time(now), "refused", probe, reason,
-                                     logged=False)
-        # A flood of init requests is logged like any refused input: once a second per source.
-        self._complain(f"client.rejected.{code}", f"client {format_address(address)}",
-                       event.describe(), now)
+        time_s = self.server_time(now)
+        event = ConnectionEvent(time_s, "refused", 0, init.name, init.team, init.number,
+                                format_address(address), reason)
+        # A flood of init requests is logged like any refused input, once a second per source,
+        # and so kept in the connection log: it cannot push the other events out.
+        if self._complain(f"client.rejected.{code}", f"client {format_address(address)}",
+                          event.describe(), now):
+            probe = Session(0, address, init.team, init.number, init.name, init.version, now,
+                            now)
+            self.sessions.record(time_s, "refused", probe, reason, logged=False)
         # Version 1 has no refusal message (the seed never acknowledges); version 2 gets one.
         if init.version >= 2:
             return [Send(address, msg.Error(code, reason).encode())]
@@ -522,6 +532,12 @@ class ServerCore:
         self._complain(counter, source,
                        str(error if error.source else error.with_source(source)), now)
 
+    def refuse(self, counter: str, source: str, text: str, now: float) -> None:
+        """Count an input an adapter refused before the core saw it (e.g. over a rate limit),
+        and log it like the core's own refusals: at most once a second per source and kind."""
+        self.counters[counter] += 1
+        self._complain(counter, source, text, now)
+
     def _internal_error(self, counter: str, source: str, error: Exception, now: float) -> None:
         self.counters[counter] += 1
         self._complain(counter, source,
@@ -537,9 +553,10 @@ class ServerCore:
                 if who == source}
 
     def _complain(self, counter: str, who: str, text: str, now: float,
-                  error: Exception | None = None) -> None:
+                  error: Exception | None = None) -> bool:
         """Log a refused input at most once per :data:`COMPLAINT_INTERVAL_S` per source and
-        kind, with how many there were since the last line (every one is counted)."""
+        kind, with how many there were since the last line (every one is counted). Returns
+        whether it was logged."""
         key = (counter, who)
         entry = self._complaints.get(key)
         if entry is None:
@@ -549,13 +566,14 @@ class ServerCore:
         entry.total += 1
         entry.unreported += 1
         if entry.reported_at is not None and now - entry.reported_at < COMPLAINT_INTERVAL_S:
-            return
+            return False
         if entry.reported_at is not None and entry.unreported > 1:
             text += (f" ({entry.unreported} such inputs from this source in the last "
                      f"{now - entry.reported_at:.1f} s, {entry.total} in all)")
         entry.reported_at = now
         entry.unreported = 0
         log.warning(text, extra={"event": counter}, exc_info=error)
+        return True
 
 
 COMPLAINT_INTERVAL_S = 1.0

@@ -25,6 +25,19 @@ DEFAULT_SIM_RADIO_URL = "udp://127.0.0.1:10040"
 """Where ``kickoff sim`` listens for the teams' radio packets unless told otherwise; point the
 server's ``--radio-blue`` and ``--radio-yellow`` here."""
 RECEIVE_BUFFER_BYTES = 1 << 20
+"""Receive buffer asked for on the vision and referee sockets: 1 MiB (Linux doubles what is
+asked for its bookkeeping and caps it at ``net.core.rmem_max``). Vision at its heaviest, eight
+cameras at 75 Hz with packets of about 1.5 KB (2.3 KB in the kernel's accounting), is 1.4 MB a
+second: the buffer holds most of a second of it while the server is busy elsewhere."""
+
+CLIENT_RECEIVE_BUFFER_BYTES = 1 << 20
+"""Receive buffer asked for on the clients' socket: 1 MiB, like the vision socket's. The most a
+server serves is two teams of 11 (Division A), each client sending up to three datagrams a frame
+(``com``, ``say``, ``draw``) 60 times a second: about 4,000 datagrams a second, each taking about
+1 KB of buffer in the kernel's accounting (a small datagram costs its bookkeeping, not its
+bytes). 1 MiB, 2 MiB as Linux counts it, holds half a second of that while the server is busy;
+the default (208 KiB) held 50 ms. Each client with a session also gets a socket of its own
+(:mod:`framework.server.realtime`) with an eighth of this: over a second of its own traffic."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +87,16 @@ def parse_udp_url(text: str, what: str = "address") -> UdpUrl:
     return UdpUrl(host, int(port_text))
 
 
+def set_receive_buffer(sock: socket.socket, size: int) -> int:
+    """Ask for a receive buffer of ``size`` bytes; return what the kernel granted (Linux
+    reports twice what it was asked, capped by ``net.core.rmem_max``)."""
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, size)
+    except OSError:
+        pass  # the kernel's limit applies; the default buffer still works
+    return sock.getsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF)
+
+
 def open_receiver(url: UdpUrl) -> socket.socket:
     """A non-blocking UDP socket receiving what is sent to ``url``.
 
@@ -82,10 +105,7 @@ def open_receiver(url: UdpUrl) -> socket.socket:
     """
     sock = socket.socket(url.family, socket.SOCK_DGRAM)
     sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-    try:
-        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
-    except OSError:
-        pass  # the kernel's limit applies; the default buffer still works
+    set_receive_buffer(sock, RECEIVE_BUFFER_BYTES)
     try:
         if url.is_multicast:
             sock.bind(("", url.port))
