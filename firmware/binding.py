@@ -208,9 +208,12 @@ class FirmwareFleet:
         return valid
 
     def set_robot_command(self, robot: int, command: RobotCommand, now_s: float) -> bool:
-        """Take one robot's :class:`~framework.world.state.RobotCommand` (motion fields only)."""
+        """Take one robot's :class:`~framework.world.state.RobotCommand`: motion, and the
+        kicker fields when the motion part is valid (as the radio task does)."""
         accepted = self.set_commands(command.speed_mps, command.direction_rad,
                                      command.omega_radps, now_s, robots=np.array([robot]))
+        if accepted[0]:
+            self.set_kick(robot, command.kick_mode, command.kick_power)
         return bool(accepted[0])
 
     def receive_packet(self, robot: int, packet: bytes, now_s: float) -> bool:
@@ -384,6 +387,49 @@ class FirmwareFleet:
         # The C pointers borrow these (a function attribute: type: ignore).
         drive.keep_alive = (body, records, forces)  # type: ignore[attr-defined]
         return drive
+
+    # --- the kicker ---------------------------------------------------------------------------
+
+    def set_kick(self, robot: int, kick_mode: int, kick_power: int) -> None:
+        """Take a command's kicker fields for robot ``robot`` (``kfw_set_kick``); the radio task
+        does this itself for every slot it takes."""
+        if not 0 <= robot < self.n_robots:
+            raise IndexError(f"robot index must be in 0..{self.n_robots - 1}, not {robot}")
+        lib.kfw_set_kick(self._law, self._robots + robot, int(kick_mode) & 0xFF,
+                         int(kick_power) & 0xFF)
+
+    def kick_step(self, ball_sensed: np.ndarray) -> np.ndarray:
+        """The kicker task of every robot for one control period, after :meth:`step`
+        (``kfw_kicker_step``): ball sensors in, the ball speed of each kick out (0: none)."""
+        sensed = np.ascontiguousarray(ball_sensed, dtype=np.uint8)
+        if sensed.shape != (self.n_robots,):
+            raise ValueError(f"ball_sensed needs shape ({self.n_robots},), not {sensed.shape}")
+        speed = np.zeros(self.n_robots)
+        lib.kfw_sim_fleet_kick(self._law, self._robots, self.n_robots,
+                               ffi.from_buffer("uint8_t[]", sensed),
+                               ffi.from_buffer("double[]", speed))
+        return speed
+
+    def fill_kickers(self) -> None:
+        """Charge every robot's capacitor fully (robots switched on before the match)."""
+        for k in range(self.n_robots):
+            lib.kfw_kicker_fill(self._law, self._robots + k)
+
+    @property
+    def kickers_charged(self) -> np.ndarray:
+        """True where the kicker's capacitor is full, shape (n,)."""
+        return np.array([bool(lib.kfw_kicker_charged(self._law, self._robots + k))
+                         for k in range(self.n_robots)])
+
+    @property
+    def kick_energy_uj(self) -> np.ndarray:
+        """Each kicker's stored energy in microjoules, shape (n,)."""
+        return np.array([int(self._robots[k].kick_energy_uj) for k in range(self.n_robots)])
+
+    @property
+    def kick_armed(self) -> np.ndarray:
+        """True where a kick is requested, shape (n,)."""
+        return np.array([self._robots[k].kick_mode == 1 for k in range(self.n_robots)])
 
     # --- inspection (tests, plots) -----------------------------------------------------------
 

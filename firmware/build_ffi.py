@@ -23,10 +23,13 @@ typedef struct {
     float gyro_range_radps;
     float kp_per_s[3]; float ki_per_s2[3]; float integrator_limit[3];
     float wheel_friction_n; float friction_epsilon_mps; float voltage_headroom;
+    float curve_traction_fraction;
     float control_period_s; uint32_t failsafe_ticks;
     float table_current_max_a; float table_speed_max_radps;
     uint16_t table_current_points; uint16_t table_speed_points;
     const float *table_duty;
+    float kick_top_speed_mps; uint32_t kick_full_energy_uj; uint32_t kick_charge_uj_per_tick;
+    uint8_t kick_power_levels;
 } kfw_config;
 
 typedef struct {
@@ -47,6 +50,9 @@ typedef struct {
     uint8_t team;
     uint8_t number;
     uint8_t failsafe;
+    uint8_t kick_mode;
+    uint8_t kick_power;
+    uint32_t kick_energy_uj;
 } kfw_robot;
 
 typedef struct {
@@ -73,6 +79,12 @@ int kfw_decode_slot(const uint8_t slot[6], kfw_slot_fields *fields, int *correct
 void kfw_control_step(const kfw_law *law, kfw_robot *robot, const float motor_omega[4],
                       float gyro_radps, uint32_t tick, float duty[4]);
 float kfw_lookup_duty(const kfw_law *law, float current_a, float motor_omega_radps);
+void kfw_set_kick(const kfw_law *law, kfw_robot *robot, uint8_t kick_mode, uint8_t kick_power);
+float kfw_kicker_step(const kfw_law *law, kfw_robot *robot, int ball_sensed);
+int kfw_kicker_charged(const kfw_law *law, const kfw_robot *robot);
+void kfw_kicker_fill(const kfw_law *law, kfw_robot *robot);
+void kfw_sim_fleet_kick(const kfw_law *law, kfw_robot *robots, size_t count,
+                        const uint8_t *sensed, double *speed);
 double kfw_plant_wheel_force(const kfw_plant_motor *motor, double duty, double omega);
 void kfw_sim_fleet_step(const kfw_law *law, kfw_robot *robots, size_t count,
                         const double *motor_omega, const double *gyro_radps, uint32_t tick,

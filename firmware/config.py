@@ -23,7 +23,24 @@ SCALAR_FIELDS: tuple[str, ...] = (
 )
 ARRAY_FIELDS: tuple[str, ...] = ("kp_per_s", "ki_per_s2", "integrator_limit")
 TAIL_FIELDS: tuple[str, ...] = ("wheel_friction_n", "friction_epsilon_mps", "voltage_headroom",
-                                "control_period_s")
+                                "curve_traction_fraction", "control_period_s")
+# The kicker's fields at the end of kfw_config, after the table (float, uint32, uint32, uint8).
+KICKER_FIELDS: tuple[str, ...] = ("kick_top_speed_mps", "kick_full_energy_uj",
+                                  "kick_charge_uj_per_tick", "kick_power_levels")
+
+
+def kicker_values(params: RobotParameters) -> dict[str, float | int]:
+    """The kicker's numbers of ``kfw_config``: energies in whole microjoules, so that the C
+    firmware and :mod:`firmware.kicker` count the same charge exactly (63.36 J = 63360000 uJ,
+    31.68 W x 2 ms = 63360 uJ a control period, 1000 periods from empty to full)."""
+    kicker = params.kicker
+    return {
+        "kick_top_speed_mps": kicker.top_speed_mps,
+        "kick_full_energy_uj": round(kicker.full_energy_j * 1e6),
+        "kick_charge_uj_per_tick": round(kicker.charge_power_w
+                                         * params.control.control_period_s * 1e6),
+        "kick_power_levels": kicker.power_levels,
+    }
 
 
 def failsafe_ticks(params: RobotParameters) -> int:
@@ -62,8 +79,10 @@ def config_values(params: RobotParameters) -> dict[str, float | int | tuple[floa
         "wheel_friction_n": control.wheel_friction_n,
         "friction_epsilon_mps": control.friction_epsilon_mps,
         "voltage_headroom": control.voltage_headroom,
+        "curve_traction_fraction": control.curve_traction_fraction,
         "control_period_s": control.control_period_s,
         "failsafe_ticks": failsafe_ticks(params),
+        **kicker_values(params),
     }
 
 

@@ -182,6 +182,20 @@ def friction_compensation(matrix: np.ndarray, command_velocity: np.ndarray,
     return (wheel_friction_n * np.tanh(wheel_speed / epsilon_mps)) @ matrix
 
 
+def feedforward_omega(gyro_radps: np.ndarray, command_omega_radps: np.ndarray) -> np.ndarray:
+    """The part of the measured Omega that the command explains: the gyro's reading clipped to
+    the interval between 0 and the commanded Omega.
+
+    The rotating-frame terms of Eqs. 9-10 computed with it are feedforward; the rest, an
+    uncommanded spin's (after a collision), is served after the angular acceleration
+    (:func:`saturation_scales`). Tracking a command, ``Omega`` and ``Omega_c`` agree and this is
+    the seed's Omega.
+    """
+    command = np.asarray(command_omega_radps, dtype=float)
+    return np.minimum(np.maximum(np.asarray(gyro_radps, dtype=float), np.minimum(command, 0.0)),
+                      np.maximum(command, 0.0))
+
+
 def force_distribution_matrix(matrix: np.ndarray) -> np.ndarray:
     """A (A^T A)^-1, the 4 x 3 matrix of Eq. 12."""
     return least_squares_matrix(matrix).T
@@ -240,6 +254,47 @@ def limit_command(matrix: np.ndarray, velocity: np.ndarray, max_contact_speed_mp
     return velocity * scale[..., np.newaxis]
 
 
+def grip_limit_command(matrix: np.ndarray, velocity: np.ndarray, mass_kg: float,
+                       wheel_friction_n: float, epsilon_mps: float,
+                       force_limit_n: float) -> np.ndarray:
+    """Scale commanded velocities down as a whole so that their curve fits the wheels' grip.
+
+    Holding a velocity ``V`` in the rotating robot frame takes the steady force of Eqs. 9-11
+    with zero acceleration: ``F = (-M Vy Omega, M Vx Omega, 0) + gamma(V)``, the centripetal force
+    of the curve plus the friction compensation. Eq. 12 gives each wheel's share
+    ``f = A (A^T A)^-1 F``. The rotating-frame part grows with ``s^2`` when ``(Vx, Vy, Omega)``
+    are all scaled by ``s``, the friction part stays (its tanh is saturated), so the largest
+    factor with ``|f_c,j| s^2 + |f_gamma,j| <= force_limit`` on every wheel j is::
+
+        s = min(1, sqrt(min_j (force_limit - |f_gamma,j|) / |f_c,j|))
+
+    One factor for the three components keeps the direction of travel and the curvature
+    ``Omega / |V|``: a curve too tight for the floor is driven slower, on the same path, instead
+    of sliding outwards (issue 21: without it 1 m/s with 4 rad/s ran at 0.79 m/s, 35 degrees
+    behind the heading).
+
+    Args:
+        matrix: A of Eq. 2.
+        velocity: commanded (Vx, Vy, Omega), shape (..., 3).
+        mass_kg: M.
+        wheel_friction_n: Coulomb friction force of one wheel (the gammas).
+        epsilon_mps: contact speed over which the friction's sign is smoothed.
+        force_limit_n: steady force one wheel may give (a fraction of its traction force).
+    """
+    velocity = np.asarray(velocity, dtype=float)
+    distribution = force_distribution_matrix(matrix)
+    centripetal = np.stack([-mass_kg * velocity[..., 1] * velocity[..., 2],
+                            mass_kg * velocity[..., 0] * velocity[..., 2],
+                            np.zeros(velocity.shape[:-1])], axis=-1)
+    gamma = friction_compensation(matrix, velocity, wheel_friction_n, epsilon_mps)
+    f_c = np.abs(centripetal @ distribution.T)
+    f_gamma = np.abs(gamma @ distribution.T)
+    room = np.maximum(force_limit_n - f_gamma, 0.0)
+    ratio = np.where(f_c > 0.0, room / np.maximum(f_c, 1e-300), np.inf)
+    scale = np.sqrt(np.minimum(1.0, np.min(ratio, axis=-1)))
+    return velocity * scale[..., np.newaxis]
+
+
 def saturation_scales(feedforward: np.ndarray, rotation: np.ndarray, linear: np.ndarray,
                       low: np.ndarray, high: np.ndarray
                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -249,19 +304,27 @@ def saturation_scales(feedforward: np.ndarray, rotation: np.ndarray, linear: np.
     currents. The parts are served in priority order, each getting the largest factor in [0, 1]
     that fits in what the parts before it left:
 
-    1. the feedforward (rotating-frame and friction terms of Eqs. 9-11),
+    1. the feedforward: the friction terms (the gammas of Eqs. 9-11) and the rotating-frame
+       terms ``M (-Vy Omega_ff, Vx Omega_ff)`` of the rotation the command explains
+       (``Omega_ff``: the gyro's Omega clipped to between 0 and the commanded Omega),
     2. the angular acceleration ``I alpha``: holding the heading comes before going fast, so a
-       saturated robot does not start to turn,
-    3. the linear acceleration ``M (ax, ay)``, scaled as a whole, so it keeps its direction.
+       saturated robot does not start to turn, and a robot spun by a collision is stopped first,
+    3. the linear force ``M (ax - Vy dOmega, ay + Vx dOmega)`` with ``dOmega = Omega - Omega_ff``
+       (the rest of Eqs. 9-10), scaled as a whole, so it keeps its direction.
+
+    Unsaturated, the three parts add up to Eqs. 9-11 exactly. The split of the rotating-frame
+    terms matters after a collision: the gyro then reads 10-20 rad/s, ``M V Omega`` asks for
+    more force than the wheels have, and served first as a whole it left nothing to stop the
+    spin (issue 21).
 
     Each factor applies to all wheels of a robot. A wheel whose range does not contain zero
     (driven beyond its no-load speed) cannot be helped by scaling: its range is widened to
     include zero here, and the caller clips its current to the true range afterwards.
 
     Args:
-        feedforward: currents of the feedforward force, shape (n, 4), A.
+        feedforward: currents of the feedforward (friction) force, shape (n, 4), A.
         rotation: currents of the angular-acceleration moment, shape (n, 4), A.
-        linear: currents of the linear-acceleration force, shape (n, 4), A.
+        linear: currents of the linear force, shape (n, 4), A.
         low: lowest reachable current per wheel, shape (n, 4).
         high: highest reachable current per wheel, shape (n, 4).
 
@@ -412,10 +475,22 @@ class ControlLaw:
             model.battery_voltage_v * (1.0 - control.voltage_headroom)
             - model.resistance_ohm * model.no_load_current_a) / model.back_emf_constant_v_s
         self.max_omega_radps = self.params.sensors.gyro_range_radps
+        self.curve_force_limit_n = (control.curve_traction_fraction
+                                    * self.params.wheel_traction_force_n)
         self.timeout_s = control.failsafe_timeout_s
         self.state = ControlState.zeros(n_robots)
 
     # --- commands ------------------------------------------------------------------------------
+
+    def limit(self, velocity: np.ndarray) -> np.ndarray:
+        """The command limits, in order: the motors' speed and the gyro's range
+        (:func:`limit_command`), then the grip of the curve (:func:`grip_limit_command`)."""
+        control = self.params.control
+        limited = limit_command(self.matrix, velocity, self.max_contact_speed_mps,
+                                self.max_omega_radps)
+        return grip_limit_command(self.matrix, limited, self.params.body.mass_kg,
+                                  control.wheel_friction_n, control.friction_epsilon_mps,
+                                  self.curve_force_limit_n)
 
     def set_commands(self, speed_mps: np.ndarray | float, direction_rad: np.ndarray | float,
                      omega_radps: np.ndarray | float, now_s: float,
@@ -446,8 +521,7 @@ class ControlLaw:
                  & (speed >= 0.0))
         accepted = index[valid]
         wanted = command_velocity(speed[valid], direction[valid], omega[valid])
-        self.state.command[accepted] = limit_command(
-            self.matrix, wanted, self.max_contact_speed_mps, self.max_omega_radps)
+        self.state.command[accepted] = self.limit(wanted)
         self.state.last_command_s[accepted] = now_s
         return valid
 
@@ -509,12 +583,20 @@ class ControlLaw:
                                          -self._integral_max), self._integral_max)
         acceleration = self._kp * error + self._ki * integral
 
-        # Eqs. 9-11 in three parts (feedforward, angular and linear acceleration) so that
-        # saturation can shorten them in that order of priority; then Eqs. 12-13 for each part
-        # (currents are linear in the force).
+        # Eqs. 9-11 in three parts (friction feedforward, angular acceleration, linear force
+        # with the rotating-frame terms) so that saturation can shorten them in that order of
+        # priority; then Eqs. 12-13 for each part (currents are linear in the force).
+        # The rotating-frame terms of Eqs. 9-10 with the Omega the command explains (the gyro's
+        # reading clipped to between 0 and the commanded Omega) are feedforward; the rest, an
+        # uncommanded spin's, is served with the linear force, after the angular acceleration.
+        omega_c = command[:, 2:3]
+        omega_ff = np.minimum(np.maximum(velocity[:, 2:3], np.minimum(omega_c, 0.0)),
+                              np.maximum(omega_c, 0.0))
+        swapped = velocity[:, self._swap_xy] * self._coriolis
         feedforward = np.tanh(command @ self._friction_in) @ self._friction_out
-        feedforward += velocity[:, self._swap_xy] * (velocity[:, 2:3] * self._coriolis)
+        feedforward += swapped * omega_ff
         inertial = acceleration * self._inertia_row
+        inertial += swapped * (velocity[:, 2:3] - omega_ff)
         amps_ff = feedforward @ self._amps_per_force
         amps_rot = inertial[:, 2:3] * self._amps_per_moment
         amps_lin = inertial[:, :2] @ self._amps_per_linear

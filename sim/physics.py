@@ -519,6 +519,21 @@ class PhysicsWorld:
         return (-self._ball_radius < gap <= self.config.kicker.touch_tolerance_m
                 and abs(local_y) <= self._dribbler_half_length)
 
+    def ball_sensors(self) -> np.ndarray:
+        """Every robot's ball sensor (seed Table 1: LED and photo-transistor): True where
+        :meth:`ball_touches_kicker`, shape (n_robots,). Only robots whose centre is within reach
+        of the ball are tested one by one."""
+        rec = self._records
+        n = self.n_robots
+        dx = rec[:n, _X] - rec[n, _X]
+        dy = rec[:n, _Y] - rec[n, _Y]
+        reach = (self._front_d + self._ball_radius + self.config.kicker.touch_tolerance_m) ** 2 \
+            + self._dribbler_half_length ** 2
+        sensed = np.zeros(n, dtype=bool)
+        for robot in np.flatnonzero(dx * dx + dy * dy <= reach * 1.0001):
+            sensed[robot] = self.ball_touches_kicker(int(robot))
+        return sensed
+
     # ------------------------------------------------------------------ kicker and dribbler
 
     def kick(self, robot: int, speed_mps: float) -> bool:

@@ -32,6 +32,7 @@ from typing import Protocol, cast
 
 import numpy as np
 
+from firmware.kicker import KickerBank
 from firmware.motor import MotorModel
 from framework.protocol.logfile import LogWriter, MessageType
 from framework.protocol.referee import encode_referee
@@ -79,6 +80,17 @@ class _PacketController(Protocol):
     """The C firmware's binding also takes the radio packets' bytes, decoding them itself."""
 
     def receive_packets(self, robots: Sequence[int], packet: bytes, now_s: float) -> int: ...
+
+
+class _KickingController(Protocol):
+    """The C firmware's binding runs the kicker task too (``firmware/src/kfw_control.c``)."""
+
+    def kick_step(self, ball_sensed: np.ndarray) -> np.ndarray: ...
+
+    def fill_kickers(self) -> None: ...
+
+    @property
+    def kickers_charged(self) -> np.ndarray: ...
 
 
 def numpy_controller(params: RobotParameters, n_robots: int, teams: Sequence[Team],
@@ -214,9 +226,15 @@ class Simulator:
                                                          self.teams, self.numbers)
         self.motor = MotorModel.from_parameters(self.params)
         self._reduction = self.params.wheels.reduction_ratio
-        self._kick_top_mps = self.params.kicker.top_speed_mps
-        self._kick_levels = self.params.kicker.power_levels
         self._takes_packets = hasattr(self.controller, "receive_packets")
+        # The kicker task of the firmware (docs/firmware.md "The kicker"): the C firmware's own,
+        # or the numpy reference beside the numpy control law. Robots start charged: they are
+        # switched on well before the match.
+        self._fleet_kicker = hasattr(self.controller, "kick_step")
+        self.kicker = None if self._fleet_kicker else KickerBank(self.params, self.n_robots,
+                                                                  charged=True)
+        if self._fleet_kicker:
+            cast(_KickingController, self.controller).fill_kickers()
         self._drive = None
         if hasattr(self.controller, "bind_bodies"):
             # The C firmware's fused robot loop: sensors, control law, motors and Eq. 3 for
@@ -273,6 +291,8 @@ class Simulator:
         self.physics.place_robot(TEAMS.index(team), robot_id, x_m, y_m, heading_rad, vx_mps,
                                  vy_mps, omega_radps)
         self.controller.reset(np.array([index]))
+        if self.kicker is not None:
+            self.kicker.reset(np.array([index]))
 
     def place_ball(self, x_m: float, y_m: float, vx_mps: float = 0.0,
                    vy_mps: float = 0.0) -> None:
@@ -321,12 +341,14 @@ class Simulator:
         # Step while the next step would not overshoot the frame's end by more than half a step:
         # 8 or 9 steps of 2 ms per 16.7 ms frame, on average exactly 60 frames a second.
         while physics.time_s + 0.5 * self._dt < end:
+            control_time = physics.time_s
             if drive is not None:
                 physics.step_driven(drive)  # the C firmware: the whole robot loop in one call
             else:
                 motor_omega = physics.wheel_speeds() * self._reduction
-                duty = controller.step(motor_omega, physics.gyro(), physics.time_s)
+                duty = controller.step(motor_omega, physics.gyro(), control_time)
                 physics.step(self.motor.wheel_force(duty, motor_omega))
+            self._kick(control_time)
             for touch in physics.touches:
                 touches.append((TEAMS[touch.team_index], touch.robot_id))
                 if touch.kind == "kick":
@@ -365,10 +387,39 @@ class Simulator:
                 np.array([c.omega_radps for c in commands]), now, robots=np.array(indices))
 
     def _actuate(self, index: int, command: RobotCommand) -> None:
-        """The kicker and dribbler: actuators outside the control law."""
-        kick = (self._kick_top_mps * command.kick_power / self._kick_levels
-                if command.kick_mode == 1 and command.kick_power > 0 else 0.0)
-        self.physics.set_actuators(index, kick, min(max(command.dribble_mode, 0), 3))
+        """The kicker request and the dribbler of a command the robot took.
+
+        The C firmware takes the kicker fields itself (its radio task, or
+        ``FirmwareFleet.set_robot_command``); the numpy reference's kicker is told here.
+        """
+        if self.kicker is not None:
+            self.kicker.set_kick(index, command.kick_mode, command.kick_power)
+        self.physics.set_dribbler(index, min(max(command.dribble_mode, 0), 3))
+
+    def _kick(self, control_time_s: float) -> None:
+        """The firmware's kicker task after a control period: charge, and fire where a kick is
+        requested, the ball sensor sees the ball and the capacitor is charged."""
+        physics = self.physics
+        sensed = physics.ball_sensors()
+        if self.kicker is None:
+            speeds = cast(_KickingController, self.controller).kick_step(sensed)
+        else:
+            law = cast(ControlLaw, self.controller)
+            failsafe = law.state.last_command_s <= control_time_s - law.timeout_s
+            speeds = self.kicker.step(sensed, failsafe)
+        for robot in np.flatnonzero(speeds):
+            physics.kick(int(robot), float(speeds[robot]))
+
+    def kicker_charged(self, team: Team, robot_id: int) -> bool:
+        """True if the robot's kicker capacitor is charged (a kick would fire now).
+
+        The seed's radio is one-way and its switches byte is full, so a real robot could not
+        report this to the server; the simulator tells scenarios, tests and the GUI.
+        """
+        index = self.index(team, robot_id)
+        if self.kicker is None:
+            return bool(cast(_KickingController, self.controller).kickers_charged[index])
+        return bool(self.kicker.charged[index])
 
     def _emit(self, time_s: float) -> FrameOutput:
         rows, headings = self.physics.rows()

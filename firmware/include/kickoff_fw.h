@@ -122,6 +122,7 @@ typedef struct {
     float wheel_friction_n;
     float friction_epsilon_mps;
     float voltage_headroom;
+    float curve_traction_fraction;   /* a curve's steady wheel force may use this much traction */
     /* timing */
     float control_period_s;          /* dt, 2 ms */
     uint32_t failsafe_ticks;         /* no valid command for this many control periods: stop */
@@ -131,6 +132,11 @@ typedef struct {
     uint16_t table_current_points;
     uint16_t table_speed_points;
     const float *table_duty;         /* speed_points * current_points values, row-major */
+    /* the kicker (docs/firmware.md "The kicker"): a capacitor charged at constant power */
+    float kick_top_speed_mps;        /* ball speed of a full-power kick from a full capacitor */
+    uint32_t kick_full_energy_uj;    /* C U^2 / 2 in microjoules (63.36 J: 63360000) */
+    uint32_t kick_charge_uj_per_tick;/* charger power times dt, microjoules per control period */
+    uint8_t kick_power_levels;       /* kick power 1..levels; level k draws (k/levels)^2 of full */
 } kfw_config;
 
 /* The configuration generated from robot.toml (the robot this firmware is built for). */
@@ -145,6 +151,7 @@ typedef struct {
     float amps_per_force[3][4];    /* Eqs. 12-13: currents of a body force (Fx, Fy, N) */
     float integral_max[3];         /* integrator clamp, limit / kI */
     float max_contact_speed_mps;   /* fastest wheel contact speed a command may ask for */
+    float curve_amps;              /* steady current a curve may use per wheel (grip limit) */
     float volts_over_ohms;         /* V / R */
     float emf_over_ohms;           /* k_e / R */
     float traction_amps;           /* current at the traction limit */
@@ -167,12 +174,16 @@ typedef struct {
     uint8_t team;           /* 0 blue, 1 yellow: the packets this robot listens to */
     uint8_t number;         /* robot number 1..6 (RoboNum): its slot */
     uint8_t failsafe;       /* 1 if the last control step was in fail-safe */
+    uint8_t kick_mode;      /* of the last valid command: 1 = kick when the ball touches */
+    uint8_t kick_power;     /* of the last valid command, 0..kick_power_levels */
+    uint32_t kick_energy_uj;/* energy in the kicker's capacitor, microjoules */
 } kfw_robot;
 
-/* A robot with no command yet (in fail-safe), listening to team `team`, number `number`. */
+/* A robot with no command yet (in fail-safe), listening to team `team`, number `number`, its
+ * kicker's capacitor empty (as at power-up). */
 void kfw_robot_init(kfw_robot *robot, uint8_t team, uint8_t number);
 
-/* Forget command and integrators: fail-safe again, as after power-up. */
+/* Forget command, kick request and integrators: fail-safe again. The capacitor keeps its charge. */
 void kfw_robot_reset(kfw_robot *robot);
 
 /*
@@ -183,6 +194,27 @@ void kfw_robot_reset(kfw_robot *robot);
  */
 int kfw_set_command(const kfw_law *law, kfw_robot *robot, float speed_mps, float direction_rad,
                     float omega_radps, uint32_t tick);
+
+/* Take the kicker fields of a valid command (the radio task does it with every slot it takes):
+ * kick mode 1 arms the kicker at power `kick_power` (clipped to kick_power_levels); any other
+ * mode, or power 0, disarms it. */
+void kfw_set_kick(const kfw_law *law, kfw_robot *robot, uint8_t kick_mode, uint8_t kick_power);
+
+/*
+ * The kicker, once per control period after kfw_control_step() (which decides the fail-safe).
+ * If the kicker is armed, the robot is not in fail-safe, the ball sensor sees the ball and the
+ * capacitor is charged (full), the solenoids fire: power k draws (k / levels)^2 of the full
+ * energy and the ball leaves at top_speed * sqrt(drawn / full) m/s, which is returned; the
+ * request is used up (a new command re-arms it). Otherwise nothing fires (0 is returned): a kick
+ * while charging does nothing. Then the charger adds its charge of one period, up to full.
+ */
+float kfw_kicker_step(const kfw_law *law, kfw_robot *robot, int ball_sensed);
+
+/* 1 if the kicker's capacitor is charged (full), else 0. */
+int kfw_kicker_charged(const kfw_law *law, const kfw_robot *robot);
+
+/* Charge the capacitor fully at once (a robot switched on well before the match). */
+void kfw_kicker_fill(const kfw_law *law, kfw_robot *robot);
 
 /* The radio task: decode `length` received bytes; if they are a valid packet for this robot's
  * team and page and its slot is ok or corrected, take the command at tick `tick`. */

@@ -146,3 +146,12 @@ void kfw_sim_fleet_step_bodies(const kfw_law *law, kfw_robot *robots, size_t cou
         forces[3u * n + 2u] = torque;
     }
 }
+
+void kfw_sim_fleet_kick(const kfw_law *law, kfw_robot *robots, size_t count,
+                        const uint8_t *sensed, double *speed)
+{
+    size_t n;
+    for (n = 0; n < count; ++n) {
+        speed[n] = (double)kfw_kicker_step(law, &robots[n], sensed[n] != 0u);
+    }
+}

@@ -66,4 +66,10 @@ void kfw_sim_fleet_step_bodies(const kfw_law *law, kfw_robot *robots, size_t cou
                                const kfw_plant_motor *motor, const kfw_sim_body *body,
                                const double *records, uint32_t tick, double *forces);
 
+/* The kicker task (kfw_kicker_step) of `count` robots, after their control step: sensed[n] is
+ * robot n's ball sensor (nonzero: the ball touches the kicker), speed[n] gets the ball speed of
+ * its kick in m/s, or 0 when it did not fire. */
+void kfw_sim_fleet_kick(const kfw_law *law, kfw_robot *robots, size_t count,
+                        const uint8_t *sensed, double *speed);
+
 #endif

@@ -1,6 +1,6 @@
 /*
- * kfw_control.c - the 2 ms control law of the seed (section 3.2, Eqs. 1-14), its command limit,
- * saturation with anti-windup, and the fail-safe. It follows the numpy reference sim/control.py
+ * kfw_control.c - the 2 ms control law of the seed (section 3.2, Eqs. 1-14), its command limits
+ * (motors, gyro, grip of a curve), saturation with anti-windup, the fail-safe, and the kicker. It follows the numpy reference sim/control.py
  * (ControlLaw._step) line by line, in single precision; docs/firmware.md puts the equations
  * beside this code.
  */
@@ -43,7 +43,7 @@ int kfw_law_init(kfw_law *law, const kfw_config *config)
         || c->control_period_s <= 0.0f || c->friction_epsilon_mps <= 0.0f
         || c->table_current_max_a <= 0.0f || c->table_speed_max_radps <= 0.0f
         || c->table_current_points < 2u || c->table_speed_points < 2u
-        || c->table_duty == NULL) {
+        || c->table_duty == NULL || c->kick_power_levels < 1u || c->kick_full_energy_uj < 1u) {
         return -1;
     }
     memset(law, 0, sizeof *law);
@@ -107,6 +107,7 @@ int kfw_law_init(kfw_law *law, const kfw_config *config)
     law->max_contact_speed_mps = contact_per_motor
         * (c->battery_voltage_v * (1.0f - c->voltage_headroom)
            - c->resistance_ohm * c->no_load_current_a) / c->back_emf_constant_v_s;
+    law->curve_amps = c->curve_traction_fraction * law->traction_amps;
     law->current_scale = (float)(c->table_current_points - 1u) / (2.0f * c->table_current_max_a);
     law->speed_scale = (float)(c->table_speed_points - 1u) / (2.0f * c->table_speed_max_radps);
     return 0;
@@ -122,7 +123,9 @@ void kfw_robot_init(kfw_robot *robot, uint8_t team, uint8_t number)
 
 void kfw_robot_reset(kfw_robot *robot)
 {
+    uint32_t energy = robot->kick_energy_uj;
     kfw_robot_init(robot, robot->team, robot->number);
+    robot->kick_energy_uj = energy;
 }
 
 int kfw_set_command(const kfw_law *law, kfw_robot *robot, float speed_mps, float direction_rad,
@@ -152,7 +155,50 @@ int kfw_set_command(const kfw_law *law, kfw_robot *robot, float speed_mps, float
         scale = min_f(scale, law->config.gyro_range_radps / spin);
     }
     for (j = 0; j < 3; ++j) {
-        robot->command[j] = v[j] * scale;
+        v[j] *= scale;
+    }
+    /* The grip of the curve (sim/control.py grip_limit_command): the steady force of Eqs. 9-11,
+     * M (-Vy Omega, Vx Omega) plus the gammas, through Eqs. 12-13 as currents, may use at most
+     * curve_amps per wheel. The centripetal part grows with s^2 when V is scaled by s, the
+     * friction part stays: s^2 = min_j (curve_amps - |i_gamma,j|) / |i_c,j|. */
+    {
+        float friction[4], gamma[3], centripetal[2], ratio = 1.0f;
+        int k;
+        for (j = 0; j < 4; ++j) {
+            float w = law->matrix[j][0] * v[0] + law->matrix[j][1] * v[1]
+                      + law->matrix[j][2] * v[2];
+            friction[j] = law->config.wheel_friction_n
+                          * sign_tanh(w / law->config.friction_epsilon_mps);
+        }
+        for (k = 0; k < 3; ++k) {
+            float sum = 0.0f;
+            for (j = 0; j < 4; ++j) {
+                sum += friction[j] * law->matrix[j][k];
+            }
+            gamma[k] = sum;
+        }
+        centripetal[0] = -law->config.mass_kg * v[1] * v[2];
+        centripetal[1] = law->config.mass_kg * v[0] * v[2];
+        for (j = 0; j < 4; ++j) {
+            float i_c = fabsf(centripetal[0] * law->amps_per_force[0][j]
+                              + centripetal[1] * law->amps_per_force[1][j]);
+            float i_g = fabsf(gamma[0] * law->amps_per_force[0][j]
+                              + gamma[1] * law->amps_per_force[1][j]
+                              + gamma[2] * law->amps_per_force[2][j]);
+            float room = max_f(law->curve_amps - i_g, 0.0f);
+            if (i_c > 0.0f) {
+                ratio = min_f(ratio, room / i_c);
+            }
+        }
+        if (ratio < 1.0f) {
+            scale = sqrtf(ratio);
+            for (j = 0; j < 3; ++j) {
+                v[j] *= scale;
+            }
+        }
+    }
+    for (j = 0; j < 3; ++j) {
+        robot->command[j] = v[j];
     }
     robot->last_command_tick = tick;
     robot->has_command = 1u;
@@ -260,11 +306,20 @@ void kfw_control_step(const kfw_law *law, kfw_robot *robot, const float motor_om
         }
         feedforward[k] = sum;
     }
-    /* The rotating-frame terms: Fx gets -M Vy Omega, Fy gets M Vx Omega. */
-    feedforward[0] += velocity[1] * (velocity[2] * -c->mass_kg);
-    feedforward[1] += velocity[0] * (velocity[2] * c->mass_kg);
-    inertial[0] = accel[0] * c->mass_kg;
-    inertial[1] = accel[1] * c->mass_kg;
+    /* The rotating-frame terms (Fx gets -M Vy Omega, Fy gets M Vx Omega), split: the Omega the
+     * command explains (the gyro's clipped to between 0 and the commanded Omega) is feedforward,
+     * the rest, an uncommanded spin's, goes with the linear force, after the angular
+     * acceleration (sim/control.py feedforward_omega, saturation_scales). */
+    {
+        float omega_ff = min_f(max_f(velocity[2], min_f(command[2], 0.0f)),
+                               max_f(command[2], 0.0f));
+        float omega_rest = velocity[2] - omega_ff;
+        float swapped_x = velocity[1] * -c->mass_kg, swapped_y = velocity[0] * c->mass_kg;
+        feedforward[0] += swapped_x * omega_ff;
+        feedforward[1] += swapped_y * omega_ff;
+        inertial[0] = accel[0] * c->mass_kg + swapped_x * omega_rest;
+        inertial[1] = accel[1] * c->mass_kg + swapped_y * omega_rest;
+    }
     inertial[2] = accel[2] * c->inertia_kgm2;
 
     /* Eqs. 12-13 for each part (currents are linear in the force), and what each motor can
@@ -357,4 +412,51 @@ void kfw_fleet_step(const kfw_law *law, kfw_robot *robots, size_t count,
         kfw_control_step(law, &robots[n], motor_omega + 4u * n, gyro_radps[n], tick,
                          duty + 4u * n);
     }
+}
+
+/* ---- the kicker ------------------------------------------------------------------------------ */
+
+void kfw_set_kick(const kfw_law *law, kfw_robot *robot, uint8_t kick_mode, uint8_t kick_power)
+{
+    uint8_t levels = law->config.kick_power_levels;
+    robot->kick_mode = kick_mode == 1u && kick_power > 0u ? 1u : 0u;
+    robot->kick_power = robot->kick_mode ? (kick_power < levels ? kick_power : levels) : 0u;
+}
+
+int kfw_kicker_charged(const kfw_law *law, const kfw_robot *robot)
+{
+    return robot->kick_energy_uj >= law->config.kick_full_energy_uj;
+}
+
+void kfw_kicker_fill(const kfw_law *law, kfw_robot *robot)
+{
+    robot->kick_energy_uj = law->config.kick_full_energy_uj;
+}
+
+float kfw_kicker_step(const kfw_law *law, kfw_robot *robot, int ball_sensed)
+{
+    const kfw_config *c = &law->config;
+    float speed = 0.0f;
+    if (robot->kick_mode == 1u && robot->kick_power > 0u && !robot->failsafe && ball_sensed
+        && kfw_kicker_charged(law, robot)) {
+        /* Power k of n draws (k/n)^2 of the full energy, so a full capacitor kicks at k/n of the
+         * top speed (the ball's kinetic energy is a fixed fraction of the energy drawn). */
+        uint32_t levels = c->kick_power_levels, k = robot->kick_power;
+        uint32_t drawn = (uint32_t)((uint64_t)c->kick_full_energy_uj * k * k
+                                    / ((uint64_t)levels * levels));
+        if (drawn > robot->kick_energy_uj) {
+            drawn = robot->kick_energy_uj;
+        }
+        robot->kick_energy_uj -= drawn;
+        speed = c->kick_top_speed_mps
+                * sqrtf((float)drawn / (float)c->kick_full_energy_uj);
+        robot->kick_mode = 0u;
+        robot->kick_power = 0u;
+    }
+    if (robot->kick_energy_uj < c->kick_full_energy_uj) {
+        uint32_t room = c->kick_full_energy_uj - robot->kick_energy_uj;
+        robot->kick_energy_uj += c->kick_charge_uj_per_tick < room ? c->kick_charge_uj_per_tick
+                                                                   : room;
+    }
+    return speed;
 }

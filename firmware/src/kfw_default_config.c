@@ -453,6 +453,7 @@ static const kfw_config k_config = {
     0.158f, /* wheel_friction_n */
     0.02f, /* friction_epsilon_mps */
     0.03f, /* voltage_headroom */
+    0.8f, /* curve_traction_fraction */
     0.002f, /* control_period_s */
     50u, /* failsafe_ticks */
     3.5f, /* table_current_max_a */
@@ -460,6 +461,10 @@ static const kfw_config k_config = {
     57u, /* table_current_points */
     53u, /* table_speed_points */
     k_duty,
+    10.0f, /* kick_top_speed_mps */
+    63360000u, /* kick_full_energy_uj */
+    63360u, /* kick_charge_uj_per_tick */
+    15u, /* kick_power_levels */
 };
 
 const kfw_config *kfw_default_config(void)

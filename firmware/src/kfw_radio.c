@@ -148,5 +148,6 @@ kfw_rx_result kfw_radio_receive(const kfw_law *law, kfw_robot *robot, const uint
     (void)kfw_set_command(law, robot, (float)fields.speed / 62.5f,
                           (float)fields.direction * (6.28318530717958648f / 256.0f),
                           (float)fields.omega / 10.0f, tick);
+    kfw_set_kick(law, robot, fields.kick_mode, fields.kick_power);
     return KFW_RX_ACCEPTED;
 }

@@ -161,7 +161,9 @@ class ControlParameters:
     Coulomb friction force of one wheel from which the gammas of Eqs. 9-11 are computed
     (:func:`sim.control.friction_compensation`), its sign smoothed over ``friction_epsilon_mps``
     of contact speed. ``voltage_headroom`` is the fraction of the battery voltage kept in reserve
-    at top speed. The ``table_*`` keys set the grid of the g^-1 table of Eq. 14.
+    at top speed; ``curve_traction_fraction`` the fraction of each wheel's traction force the
+    steady force of a commanded curve may use (:func:`sim.control.grip_limit_command`). The
+    ``table_*`` keys set the grid of the g^-1 table of Eq. 14.
     """
 
     control_period_s: float
@@ -177,6 +179,7 @@ class ControlParameters:
     wheel_friction_n: float
     friction_epsilon_mps: float
     voltage_headroom: float
+    curve_traction_fraction: float
     table_current_max_a: float
     table_current_points: int
     table_speed_max_radps: float
@@ -191,12 +194,29 @@ class ControlParameters:
 
 @dataclass(frozen=True)
 class KickerParameters:
-    """Solenoid kicker: ball speed at full power (m/s) and the number of power levels above 0."""
+    """Solenoid kicker: a capacitor charged to ``solenoid_voltage_v`` by a constant-power charger.
+
+    ``top_speed_mps`` is the ball speed of a full-power kick from a full capacitor; a kick of
+    power ``k`` (of ``power_levels``) draws ``(k / power_levels)^2`` of the full energy, so the
+    ball leaves at ``k / power_levels`` of the top speed (:mod:`firmware.kicker`).
+    """
 
     top_speed_mps: float
     power_levels: int
     solenoids: int
     solenoid_voltage_v: float
+    capacitance_f: float
+    charge_time_s: float
+
+    @property
+    def full_energy_j(self) -> float:
+        """Energy of the charged capacitor, E = C U^2 / 2 (63.36 J for 2200 uF at 240 V)."""
+        return 0.5 * self.capacitance_f * self.solenoid_voltage_v ** 2
+
+    @property
+    def charge_power_w(self) -> float:
+        """The charger's constant power, full energy over the charge time of an empty bank."""
+        return self.full_energy_j / self.charge_time_s
 
 
 @dataclass(frozen=True)
@@ -353,6 +373,14 @@ def _validate(params: RobotParameters) -> None:
         raise ValueError(f"{where}: control.friction_epsilon_mps must be positive")
     if not 0.0 <= control.voltage_headroom < 0.5:
         raise ValueError(f"{where}: control.voltage_headroom must lie in [0, 0.5)")
+    if not 0.0 < control.curve_traction_fraction <= 1.0:
+        raise ValueError(f"{where}: control.curve_traction_fraction must lie in (0, 1]")
+    kicker = params.kicker
+    for key in ("top_speed_mps", "solenoid_voltage_v", "capacitance_f", "charge_time_s"):
+        if not getattr(kicker, key) > 0.0:
+            raise ValueError(f"{where}: kicker.{key} must be positive")
+    if kicker.power_levels < 1:
+        raise ValueError(f"{where}: kicker.power_levels must be at least 1")
     for key in ("table_current_points", "table_speed_points"):
         if getattr(control, key) < 3:
             raise ValueError(f"{where}: control.{key} must be at least 3")

@@ -18,7 +18,7 @@ import pytest
 from firmware import motor
 from framework.world.robot import robot_by_name
 from sim.control import ControlLaw, kinematics_matrix, least_squares_matrix
-from sim.control_figures import step_response_table
+from sim.control_figures import curve_table, step_response_table
 from tests.paths import DOCS
 
 DOC = DOCS / "control.md"
@@ -46,6 +46,10 @@ def code_block_after(heading: str, language: str) -> str:
 
 def test_step_response_table_is_what_sim_control_prints():
     assert table_after("step-response table") == step_response_table()
+
+
+def test_curve_table_is_what_the_curve_bench_prints():
+    assert table_after("curve table") == curve_table()
 
 
 def test_gain_sweep_table_is_what_its_code_block_prints():

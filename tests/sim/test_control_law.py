@@ -16,6 +16,7 @@ from sim.control import (
     body_force_demand,
     contact_speeds,
     estimate_body_velocity,
+    feedforward_omega,
     friction_compensation,
     kinematics_matrix,
     motor_currents,
@@ -49,11 +50,18 @@ def reference_step(law: ControlLaw, state: ControlState, motor_omega: np.ndarray
     gamma = friction_compensation(matrix, command, control.wheel_friction_n,
                                   control.friction_epsilon_mps)
     mass, inertia = body.mass_kg, body.moment_of_inertia_kgm2
-    force_ff = body_force_demand(np.zeros_like(accel), velocity, mass, inertia, gamma)
+    # The rotating-frame terms of the commanded rotation are feedforward, the rest (an
+    # uncommanded spin's) goes with the linear force (sim.control.saturation_scales).
+    omega_ff = feedforward_omega(velocity[:, 2], command[:, 2])
+    explained, rest = velocity.copy(), velocity.copy()
+    explained[:, 2] = omega_ff
+    rest[:, 2] = velocity[:, 2] - omega_ff
+    force_ff = body_force_demand(np.zeros_like(accel), explained, mass, inertia, gamma)
     force_rot = np.zeros_like(accel)
     force_rot[:, 2] = inertia * accel[:, 2]
-    force_lin = np.zeros_like(accel)
-    force_lin[:, :2] = mass * accel[:, :2]
+    linear_accel = accel.copy()
+    linear_accel[:, 2] = 0.0
+    force_lin = body_force_demand(linear_accel, rest, mass, inertia, np.zeros(3))
     total = body_force_demand(accel, velocity, mass, inertia, gamma)  # Eqs. 9-11
     np.testing.assert_allclose(force_ff + force_rot + force_lin, total, atol=1e-12)
 
@@ -145,16 +153,45 @@ def test_output_is_a_duty_ratio_even_for_absurd_inputs():
 
 def test_commands_beyond_the_motors_are_scaled_as_a_whole():
     law = ControlLaw(PARAMS, 2)
+    # (0.5 rad/s: a wide curve, so that the grip limit below does not cut it further.)
     law.set_commands(np.array([10.0, 1.0]), np.array([math.radians(30), 0.0]),
-                     np.array([2.0, 20.0]), 0.0)
+                     np.array([0.5, 20.0]), 0.0)
     fast, spinning = law.state.command
-    wanted = np.array([10 * math.cos(math.radians(30)), 10 * math.sin(math.radians(30)), 2.0])
+    wanted = np.array([10 * math.cos(math.radians(30)), 10 * math.sin(math.radians(30)), 0.5])
     scale = fast / wanted
     np.testing.assert_allclose(scale, scale[0])  # one factor: direction and curvature kept
     assert np.max(np.abs(law.matrix @ fast)) == pytest.approx(law.max_contact_speed_mps)
     # Rotation beyond the gyro's range is cut to it, with the linear part in proportion.
     assert spinning[2] == pytest.approx(PARAMS.sensors.gyro_range_radps)
     assert spinning[0] == pytest.approx(PARAMS.sensors.gyro_range_radps / 20.0)
+
+
+def test_a_curve_beyond_the_grip_is_scaled_as_a_whole():
+    """1 m/s forwards with 4 rad/s needs M V Omega = 2.2 x 1 x 4 = 8.8 N sideways (issue 21).
+
+    By hand: Eq. 12 gives every wheel |f| = 0.39944 F_y of a sideways force (the second row of
+    (A^T A)^-1 A^T in docs/control.md), 3.5151 N here. The gammas (each wheel's 0.158 N with the
+    sign of its commanded speed, through Eq. 3) come back through Eq. 12 as f_gamma, a few
+    tenths of a newton per wheel. The limit is 0.8 x 3.776 N = 3.021 N per wheel, and the
+    centripetal part grows with s^2, so s^2 = min_j (3.021 - f_gamma,j) / 3.5151.
+    """
+    law = ControlLaw(PARAMS, 1)
+    law.set_commands(1.0, 0.0, 4.0, 0.0)
+    got = law.state.command[0]
+    limit = 0.8 * 0.7 * 2.2 * 9.80665 / 4
+    pinv = np.linalg.pinv(law.matrix)
+    signs = np.sign(law.matrix @ np.array([1.0, 0.0, 4.0]))
+    f_gamma = np.abs(pinv.T @ (law.matrix.T @ (0.158 * signs)))
+    f_c = np.abs(pinv.T @ np.array([0.0, 2.2 * 4.0, 0.0]))
+    assert f_c == pytest.approx([3.5151] * 4, abs=1e-4)
+    scale = math.sqrt(min((limit - f_gamma) / f_c))
+    assert 0.85 < scale < 0.92
+    np.testing.assert_allclose(got, [scale, 0.0, 4.0 * scale], rtol=1e-6)
+    # Direction (straight ahead) and curvature (Omega / V = 4 per metre) are kept.
+    assert got[1] == 0.0 and got[2] / got[0] == pytest.approx(4.0)
+    # A curve within the grip is left alone: 1 m/s with 2 rad/s needs 4.4 N, 1.76 N a wheel.
+    law.set_commands(1.0, 0.0, 2.0, 0.0)
+    np.testing.assert_allclose(law.state.command[0], [1.0, 0.0, 2.0], rtol=1e-12)
 
 
 def test_invalid_commands_are_ignored():
