@@ -76,6 +76,8 @@ __all__ = ["RobotBrain", "decode_role_id", "encode_role_id"]
 log = logging.getLogger("kickoff.client")
 
 STOP_COM = msg.Com(0.0, 0.0, 0.0)
+_STATE_COUNTER = {state: "state." + state.value for state in GameState}
+"""The counter of :attr:`RobotBrain.stats` of the frames a robot spent in each game state."""
 SECOND_HALF_CHARS = ("2", "O")
 _STATES = list(GameState)
 _RELATIONS = list(Relation)
@@ -348,6 +350,10 @@ class RobotBrain:
             return STOP_COM, []
         says: list[msg.Say] = []
         symbol = self._update_role(world)
+        # what the team's game layer and role assignment made of this frame, for the match
+        # summary (kickoff match, make demo): a student sees their exercise change the play
+        self.stats[_STATE_COUNTER[info.state]] += 1
+        self.stats["played." + symbol] += 1
         role = self._role_object(symbol, world)
         if role is None:
             self._events.clear()

@@ -11,6 +11,18 @@ from framework.match.options import add_match_options
 from framework.options import add_logging_options, port, positive
 
 
+def robots_per_team(text: str) -> int:
+    """``--robots``: a whole number of robots per team, 1 to 16 (the simulator's limit)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of robots") from None
+    if not 1 <= value <= 16:
+        raise argparse.ArgumentTypeError(f"{value} robots per team: give 1 to 16 (the field "
+                                         f"of 2010 has 5)")
+    return value
+
+
 def register(commands, bench_targets) -> None:
     """Add ``kickoff match`` and ``kickoff bench match``."""
 
@@ -21,6 +33,9 @@ def register(commands, bench_targets) -> None:
                     "Lockstep by default (as fast as the computer allows, reproducible from "
                     "the seed). Writes DIR/result.json and DIR/match.log.")
     add_match_options(match, duration_s=60.0)
+    match.add_argument("--robots", type=robots_per_team, default=None, metavar="N",
+                       help="robots per team (default: the field's, 5); the team exercise's "
+                            "graded matches play 3 a side")
     match.add_argument("--realtime", action="store_true",
                        help="run at wall-clock speed instead of lockstep")
     match.add_argument("--budget", type=positive, default=2.0, metavar="S",
@@ -49,6 +64,11 @@ def register(commands, bench_targets) -> None:
     add_logging_options(match, default="WARNING")
     match.set_defaults(run=run_match)
     add_bench_parser(bench_targets)
+
+
+def _share(count: int, total: int) -> str:
+    """A share as a whole percentage, with "<1%" for a little but not nothing."""
+    return f"{count / total:.0%}" if count * 200 >= total else "<1%"
 
 
 def summary(result) -> str:
@@ -84,6 +104,14 @@ def summary(result) -> str:
             f"{key} {value}" for key, value in sorted(counts.items())))
     if faults and not with_faults:
         lines.append(f"no role errors ({len(faults)} clients reported)")
+    for team, play in doc.get("play", {}).items():
+        for part, title in (("states", "game states"), ("roles", "roles")):
+            frames = play.get(part, {})
+            total = sum(frames.values())
+            if total:
+                lines.append(f"{doc[team]} ({team}) {title}: " + ", ".join(
+                    f"{name.replace('_', ' ')} {_share(count, total)}" for name, count
+                    in sorted(frames.items(), key=lambda item: (-item[1], item[0]))))
     if doc["late_answers"]:
         lines.append(f"late answers (a client missed the frame budget): {doc['late_answers']}")
     return "\n".join(lines)
@@ -99,13 +127,15 @@ def run_match(args: argparse.Namespace) -> int:
                              duration_s=args.duration, realtime=args.realtime,
                              budget_s=args.budget, pipelined=args.pipelined,
                              record_clients=args.record_clients,
-                             sim=SimConfig(controller=args.controller))
+                             sim=SimConfig(controller=args.controller),
+                             robots_per_team=args.robots)
     except ValueError as error:
         print(f"kickoff match: {error}", file=sys.stderr)
         return 2
     out = Path(args.out)
     print(f"playing {args.blue} (blue) against {args.yellow} (yellow), seed {args.seed}, "
-          f"{args.duration:g} s ...", flush=True)
+          f"{args.duration:g} s" + (f", {args.robots} a side" if args.robots else "") + " ...",
+          flush=True)
     view = None
     if args.view:
         from framework.gui.match_view import MatchView

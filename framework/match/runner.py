@@ -139,6 +139,9 @@ class MatchResult:
     client_errors: dict[str, dict] = field(default_factory=dict)
     """Robot -> ``{"exit": status, "error": its last error lines, "log": path or None}`` for
     every client that exited by itself during the match (its robot stood still from then on)."""
+    play: dict[str, dict[str, dict[str, int]]] = field(default_factory=dict)
+    """Team (``blue``) -> ``{"states": game state -> frames, "roles": role symbol -> frames}``,
+    summed over its robots' clients: what the team's game layer and role assignment did."""
 
     @property
     def score(self) -> tuple[int, int]:
@@ -173,6 +176,7 @@ class MatchResult:
             "clients": self.client_exit_codes,
             "client_errors": self.client_errors,
             "faults": self.faults,
+            "play": self.play,
             "versions": {"kickoff": __version__, "python": platform.python_version(),
                          "numpy": numpy.__version__, "pymunk": pymunk.version},
         }
@@ -431,19 +435,36 @@ def _stop_clients(clients: dict[str, subprocess.Popen]) -> tuple[dict[str, int |
     return codes, exited
 
 
+def _add_play(team: dict[str, dict[str, int]], stats: object) -> None:
+    """Add one client's frames per game state (``state.*``) and per role (``played.*``)."""
+    if not isinstance(stats, dict):
+        return
+    for key, value in stats.items():
+        if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+            continue  # the client is the team's code: take only whole counts
+        kind, _, what = str(key).partition(".")
+        part = {"state": "states", "played": "roles"}.get(kind)
+        if part is not None and what:
+            team[part][what] = team[part].get(what, 0) + value
+
+
 def _finish(config: MatchConfig, sim: Simulator, stats: _Statistics, started: float,
             late: int, stopped: tuple[dict, set[str]], out: Path | None,
             logs: Path) -> MatchResult:
+    """The result, from the simulator's statistics and what each client reported at exit."""
     codes, exited = stopped
     faults = {}
+    play: dict[str, dict[str, dict[str, int]]] = {}
     for name in sorted(codes, key=_robot_order):
         _, counters = _client_output(logs / f"{name}.log")
         if counters is not None:
             faults[name] = dict(counters.get("faults", {}))
+            _add_play(play.setdefault(name.split("-")[0], {"states": {}, "roles": {}}),
+                      counters.get("stats", {}))
     errors = {name: _failure(name, codes[name], logs, out)
               for name in sorted(exited, key=_robot_order)}
     result = MatchResult(config, sim.frame, sim.time_s, time.perf_counter() - started,
-                         stats.teams, stats.events, late, codes, out, faults, errors)
+                         stats.teams, stats.events, late, codes, out, faults, errors, play)
     if out is not None:
         with open(out / "result.json", "w", encoding="utf-8") as handle:
             json.dump(result.to_json(), handle, indent=2)

@@ -172,3 +172,32 @@ def test_a_realtime_match_stops_at_once_too(tmp_path):
     thread.join(timeout=60)
     assert time.monotonic() - started < 20
     assert "blue-2 (exit status 3)" in str(box["error"])
+
+
+def test_the_summary_shows_what_each_teams_game_layer_and_roles_did(tmp_path):
+    # A team with no [game] and no [role_table] gets the framework's stand-ins: the game layer
+    # never visits "pre_set_play" or "set_play" (framework.client.game.simple_game_state); the
+    # goalkeeper (robot 1) plays GK in every frame and the four field players never do. Every
+    # frame a robot is seen counts once in each part.
+    team = make_team(tmp_path / "plain_team", RAISING_ROLE.replace("== 2", "== 99"),
+                     ".roles:RaisingRole")
+    result = play_match(MatchConfig(blue=str(team), yellow="baseline", duration_s=1.0), None)
+    plain = result.play["blue"]
+    assert set(plain["states"]) <= {"halt", "out_of_play", "in_play"}
+    roles = plain["roles"]
+    assert sum(plain["states"].values()) == sum(roles.values()) == 5 * roles["GK"]
+    assert result.to_json()["play"] == result.play
+    lines = summary(result).splitlines()
+    assert f"{team} (blue) roles: " in "\n".join(lines) and "GK 20%" in "\n".join(lines)
+    states = next(line for line in lines if line.startswith(f"{team} (blue) game states: "))
+    assert "set play" not in states
+
+
+def test_a_clients_play_counters_are_taken_only_as_whole_counts():
+    from framework.match.runner import _add_play
+    team: dict = {"states": {}, "roles": {}}
+    _add_play(team, {"state.in_play": 5, "played.AT1": 3, "played.": 9, "state.halt": -1,
+                     "played.BG": True, "state.out_of_play": 2.5, "frames": 8, "role.errors": 1})
+    _add_play(team, {"state.in_play": 1})
+    _add_play(team, ["not", "a", "dict"])
+    assert team == {"states": {"in_play": 6}, "roles": {"AT1": 3}}

@@ -39,6 +39,10 @@ class MatchPlan:
 
 
 PLAN = MatchPlan()
+WALL_PER_SIMULATED_S = 6.0
+"""Wall-clock seconds a student's robot may run per simulated second of its match (after the
+connection time): a 20 s match took about 27 s with two jobs on two cores, so 120 s is more
+than four times that; a client that sleeps in its ticks is stopped there (``timeout``)."""
 
 FAULT_RE = re.compile(r"\(fault: (crash|memory|timeout|rule violation|illegal output), seen "
                       r"\d+ time\(s\)\)")
@@ -89,6 +93,7 @@ def match_against_baseline(color: Team):
     def check(ctx) -> Verdict:
         from framework.grading.runner import prepare_work
         from framework.grading.team_match import (
+            EXIT_LABELS,
             STUDENT,
             SandboxedTeam,
             client_command,
@@ -102,9 +107,15 @@ def match_against_baseline(color: Team):
         for note in prepare_work(session.submission, work, session.files):
             if note not in session.notes:   # both matches prepare the same files
                 session.notes.append(note)
+        wall_s = plan.connect_timeout_s + WALL_PER_SIMULATED_S * plan.duration_s
+        if session.wall is not None:
+            if session.wall.remaining_s() <= 0:
+                raise session.wall.fault()
+            wall_s = min(wall_s, session.wall.remaining_s())
         team = SandboxedTeam(work, session.kind, session.slot,
                              Limits(cpu_s=max(60, int(plan.duration_s * 6)),
-                                    memory_bytes=session.limits.memory_bytes))
+                                    memory_bytes=session.limits.memory_bytes),
+                             strict=session.strict, wall_budget_s=wall_s)
         problem = team_imports(team)
         if problem is not None:
             return Verdict(False, f"your team could not be loaded, so the match was not played "
@@ -143,6 +154,12 @@ def match_against_baseline(color: Team):
                   f"seed {seed}); your shots on target: {shots}; your fouls: {fouls}; "
                   f"{points:g} points (win {plan.win_points:g}, draw {plan.draw_points:g} if "
                   f"your team shot at the goal at least once, otherwise 0; loss 0)")
+        # the same match, to watch: the seed is the check's, so every run plays it again
+        blue_name, yellow_name = (("exercises", "baseline") if color is Team.BLUE
+                                  else ("baseline", "exercises"))
+        reason += (f"\nwatch this match: kickoff match --blue {blue_name} --yellow {yellow_name} "
+                   f"--seed {seed} --duration {plan.duration_s:g} --robots "
+                   f"{plan.robots_per_team} --view")
         if result.late_answers:
             reason += (f"\n{result.late_answers} answer(s) of the match's clients came after the "
                        f"{plan.budget_s:g} s wait of a frame (a slow client, or a busy grading "
@@ -152,7 +169,15 @@ def match_against_baseline(color: Team):
                    # -15/-9: the launcher was stopped at the end of the match (SIGTERM, then
                    # SIGKILL after 5 s); a robot that died during the match exits otherwise
                    if name.startswith(color.value) and code not in (0, -15, -9, None)}
-        if crashed:
+        stopped = sorted({EXIT_LABELS[code] for code in crashed.values() if code in EXIT_LABELS},
+                         key=LABEL_ORDER.index)
+        if stopped:
+            label = stopped[0]
+            reason += (f"\nThe sandbox stopped some of your robots' clients during the match "
+                       f"({', '.join(stopped)}); those robots stood still for the rest of it. "
+                       f"What they printed:\n"
+                       + _client_log(folder, color.value, plan.robots_per_team))
+        elif crashed:
             label = "crash"
             reason += (f"\nSome of your robots' clients stopped during the match (exit status "
                        f"{crashed}); those robots stood still for the rest of it. What they "
