@@ -155,6 +155,52 @@ static void test_impossible_command_keeps_its_direction(void)
     CHECK_CLOSE(robot.command[2], -5.236, 1e-6);
 }
 
+static void test_tight_curve_is_scaled_to_the_grip(void)
+{
+    /* 1 m/s with 4 rad/s needs M V Omega = 8.8 N sideways, 0.39944 x 8.8 = 3.515 N a wheel by
+     * Eq. 12, against 80 % of the 3.776 N traction: scaled by s = 0.9005 (sim/control.py,
+     * tests/sim/test_control_law.py work it out), direction and curvature kept. */
+    kfw_robot robot;
+    kfw_robot_init(&robot, 0, 1);
+    CHECK(kfw_set_command(&law, &robot, 1.0f, 0.0f, 4.0f, 0u) == 1);
+    CHECK_CLOSE(robot.command[0], 0.9005, 5e-4);
+    CHECK_CLOSE(robot.command[1], 0.0, 1e-7);
+    CHECK_CLOSE(robot.command[2] / robot.command[0], 4.0, 1e-5);
+    /* 1 m/s with 2 rad/s (4.4 N) fits and is left alone. */
+    CHECK(kfw_set_command(&law, &robot, 1.0f, 0.0f, 2.0f, 0u) == 1);
+    CHECK_CLOSE(robot.command[0], 1.0, 1e-7);
+    CHECK_CLOSE(robot.command[2], 2.0, 1e-7);
+}
+
+static void test_kicker_fires_only_when_charged(void)
+{
+    /* 2200 uF at 240 V: 63.36 J; 31.68 W refill 63 360 uJ per 2 ms: 1000 periods from empty. */
+    kfw_robot robot;
+    const float omega[4] = {0.0f, 0.0f, 0.0f, 0.0f};
+    float duty[4];
+    uint32_t tick;
+    int fired = 0;
+    kfw_robot_init(&robot, 0, 1);
+    CHECK(law.config.kick_full_energy_uj == 63360000u);
+    CHECK(law.config.kick_charge_uj_per_tick == 63360u);
+    for (tick = 0; tick < 1000u; ++tick) {
+        kfw_set_command(&law, &robot, 0.0f, 0.0f, 0.0f, tick);
+        kfw_control_step(&law, &robot, omega, 0.0f, tick, duty);
+        kfw_set_kick(&law, &robot, 1u, 15u);
+        fired |= kfw_kicker_step(&law, &robot, 1) > 0.0f;   /* charging: nothing happens */
+    }
+    CHECK(!fired);
+    CHECK(kfw_kicker_charged(&law, &robot));
+    CHECK_CLOSE(kfw_kicker_step(&law, &robot, 1), 10.0, 1e-6);  /* the seed's 10 m/s */
+    CHECK(!kfw_kicker_charged(&law, &robot));
+    kfw_kicker_fill(&law, &robot);
+    kfw_set_kick(&law, &robot, 1u, 7u);                           /* 7 / 15 of the top speed */
+    CHECK_CLOSE(kfw_kicker_step(&law, &robot, 1), 10.0 * 7.0 / 15.0, 1e-5);
+    kfw_kicker_fill(&law, &robot);
+    kfw_set_kick(&law, &robot, 1u, 15u);
+    CHECK(kfw_kicker_step(&law, &robot, 0) == 0.0f);             /* no ball at the kicker */
+}
+
 static void test_saturated_step_freezes_the_integrators(void)
 {
     /* From rest, a 2 m/s step asks for far more than traction allows: the linear part is cut
@@ -209,6 +255,8 @@ int main(void)
     test_failsafe_after_exactly_50_ticks();
     test_invalid_commands_are_ignored();
     test_impossible_command_keeps_its_direction();
+    test_tight_curve_is_scaled_to_the_grip();
+    test_kicker_fires_only_when_charged();
     test_saturated_step_freezes_the_integrators();
     test_tanh_is_exactly_one_where_the_step_skips_it();
     test_bad_configuration_is_refused();
