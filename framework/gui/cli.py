@@ -116,7 +116,8 @@ async def serve_with_gui(server, args: argparse.Namespace):
     given (``kickoff server --gui PORT``); returns the loop statistics."""
     from framework.gui.server import ServerFeed
 
-    gui = await start_gui(ServerFeed(server.core, stats=server.stats, clock=server.clock), args)
+    gui = await start_gui(ServerFeed(server.core, stats=server.stats, clock=server.clock,
+                                     radio=server.radio), args)
     try:
         return await server.run(args.duration)
     finally:

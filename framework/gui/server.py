@@ -85,14 +85,16 @@ class ServerFeed:
         stats: the real-time loop's :class:`framework.server.realtime.LoopStats`, or None.
         clock: the core's clock (``time.monotonic`` for the real-time server).
         control: allow manual control from the page.
+        radio: the server's radio sinks by team (their link status is shown), or None.
     """
 
     source = "server"
 
     def __init__(self, core, stats=None, clock: Callable[[], float] = time.monotonic,
-                 control: bool = True) -> None:
+                 control: bool = True, radio=None) -> None:
         self.core = core
         self.stats = stats
+        self.radio = radio
         self.clock = clock
         self.control = ManualControl(core) if control else None
 
@@ -100,7 +102,7 @@ class ServerFeed:
         return field_json(self.core.config.field)
 
     def frame(self, now: float) -> dict:
-        return server_frame_json(self.core, self.clock(), stats=self.stats)
+        return server_frame_json(self.core, self.clock(), stats=self.stats, radio=self.radio)
 
     def log(self) -> tuple[object, dict]:
         events = self.core.sessions.events

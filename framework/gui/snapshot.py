@@ -126,8 +126,24 @@ def log_json(events: Iterable) -> dict:
     return {"type": "log", "lines": lines[-LOG_LINES:]}
 
 
+def radio_json(radio) -> list[dict]:
+    """The radio links (``{team: sink}``): ``[{team, state, sent, dropped, problem}]``.
+
+    ``state`` is ``ok``, ``behind`` (the modem does not take data; late packets are dropped)
+    or ``down`` (the device went away; it is reopened when it is back); radios that are not
+    serial modems are left out.
+    """
+    rows = []
+    for team, sink in sorted(radio.items(), key=lambda item: item[0].value):
+        status = getattr(sink, "status", None)
+        if status is None:
+            continue
+        rows.append({"team": team.value, **status()})
+    return rows
+
+
 def server_frame_json(core, now: float, world: WorldState | None = None,
-                      stats=None, source: str = "server") -> dict:
+                      stats=None, source: str = "server", radio=None) -> dict:
     """A ``frame`` message from a server core (tracked world unless ``world`` is given)."""
     base = core.config.vision_id_base
     frame = {"type": "frame", "source": source, "server_time": _r(core.server_time(now), 3)}
@@ -141,6 +157,8 @@ def server_frame_json(core, now: float, world: WorldState | None = None,
     frame["drawings"] = drawings_json(core)
     if stats is not None:
         frame["loop"] = {"cycles": stats.cycles, "missed": stats.missed_cycles}
+    if radio is not None:
+        frame["radio"] = radio_json(radio)
     return frame
 
 

@@ -14,7 +14,7 @@ import time
 from framework.gui.cli import add_gui_options, serve_with_gui
 from framework.options import add_logging_options, port, positive
 from framework.process import add_priority_options, claim_the_machine
-from framework.radio.transport import open_sink
+from framework.radio.transport import SinkUrl, check_radio_plan, open_sink, parse_sink_url
 from framework.server.endpoints import (
     DEFAULT_CLIENT_PORT,
     DEFAULT_LEGACY_REFEREE_URL,
@@ -25,15 +25,13 @@ from framework.server.endpoints import (
 from framework.world.field import FIELD_NAMES
 
 
-def sink(text: str) -> str:
-    """An argparse type: a radio sink URL that :func:`open_sink` accepts."""
+def sink(text: str) -> SinkUrl:
+    """An argparse type: a radio sink URL that :func:`open_sink` accepts (checked, not opened:
+    the server opens each port once, when it starts)."""
     try:
-        open_sink(text).close()
+        return parse_sink_url(text)
     except ValueError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
-    except OSError:
-        pass  # the device may appear later; the error will be reported when the server starts
-    return text
 
 
 def register(commands, bench_targets) -> None:
@@ -56,10 +54,11 @@ def register(commands, bench_targets) -> None:
                         metavar="URL",
                         help=f"a legacy 6-byte referee box, e.g. {DEFAULT_LEGACY_REFEREE_URL} "
                              f"(default none)")
-    server.add_argument("--radio-blue", type=sink, default="none", metavar="SINK",
+    server.add_argument("--radio-blue", type=sink, default=parse_sink_url("none"), metavar="SINK",
                         help="where the blue team's radio packets go: serial:/dev/ttyUSB0 (the "
                              "modem, 38400 baud), udp://HOST:PORT (a simulator) or none")
-    server.add_argument("--radio-yellow", type=sink, default="none", metavar="SINK",
+    server.add_argument("--radio-yellow", type=sink, default=parse_sink_url("none"),
+                        metavar="SINK",
                         help="the same for the yellow team")
     server.add_argument("--port", type=port, default=DEFAULT_CLIENT_PORT,
                         help=f"UDP port for the clients (default {DEFAULT_CLIENT_PORT})")
@@ -126,11 +125,22 @@ def run_server(args: argparse.Namespace) -> int:
     core = ServerCore(config, start_time=time.monotonic())
     referees = [(url, legacy) for url, legacy in ((args.referee, False), (args.refbox, True))
                 if url is not None]
+    radios = {Team.BLUE: args.radio_blue, Team.YELLOW: args.radio_yellow}
     try:
-        radio = {Team.BLUE: open_sink(args.radio_blue), Team.YELLOW: open_sink(args.radio_yellow)}
+        check_radio_plan({f"--radio-{team.value}": url for team, url in radios.items()},
+                         config.field.robots_per_team)
+    except ValueError as error:
+        print(f"kickoff server: {error}", file=sys.stderr)
+        return 2
+    radio: dict = {}
+    try:
+        for team, url in radios.items():
+            radio[team] = open_sink(url, name=f"radio {team.value}")
         server = RealtimeServer(core, (args.bind, args.port), vision=args.vision,
                                 referees=referees, radio=radio)
     except OSError as error:
+        for opened in radio.values():
+            opened.close()
         print(f"kickoff server: {error}", file=sys.stderr)
         return 2
     if not claim_the_machine("kickoff server", args.nice, args.rt_priority, args.lock_memory):
@@ -138,8 +148,8 @@ def run_server(args: argparse.Namespace) -> int:
         return 2
     log.info("serving clients on udp://%s:%d; vision %s; referee %s; radio blue %s, yellow %s",
              args.bind, server.client_port, args.vision or "none",
-             ", ".join(str(url) for url, _ in referees) or "none", args.radio_blue,
-             args.radio_yellow)
+             ", ".join(str(url) for url, _ in referees) or "none", args.radio_blue.text,
+             args.radio_yellow.text)
     try:
         stats = asyncio.run(_serve_until_signal(server, args))
     except KeyboardInterrupt:  # before the loop's handlers were in place

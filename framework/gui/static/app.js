@@ -303,6 +303,19 @@ function showFrame(frame) {
   showPositions(frame);
   showClients(frame.clients || []);
   showCommands(frame.commands || []);
+  showRadio(frame.radio || []);
+}
+
+// One tag per serial radio: "radio blue ok", or what is wrong (the full text in its tooltip).
+function showRadio(links) {
+  $("radio-status").replaceChildren(...links.map((link) => {
+    const tag = document.createElement("span");
+    tag.className = link.state === "ok" ? "tag" : "tag bad";
+    tag.textContent = `radio ${link.team} ${link.state === "ok" ? "ok" : link.state}`;
+    tag.title = `${link.device}: ${link.sent} sent, ${link.dropped} dropped`
+      + (link.problem ? `\n${link.problem}` : "");
+    return tag;
+  }));
 }
 
 function showReferee(referee) {
