@@ -64,6 +64,9 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
                         metavar="HOST:PORT", help=f"the server (default {DEFAULT_SERVER})")
     parser.add_argument("--protocol", type=int, choices=(1, 2), default=2,
                         help="protocol version (default 2: velocities, geometry, referee state)")
+    parser.add_argument("--team-key", default=None, metavar="FILE",
+                        help="send the team's key from FILE (its first line) in init, for a "
+                             "server started with --team-key (needs --protocol 2)")
     parser.add_argument("--field", choices=FIELD_NAMES, default="ssl2010",
                         help="field geometry until the server sends its own (default ssl2010)")
     parser.add_argument("--defend", choices=tuple(DEFEND_SIDES), default="auto",
@@ -284,6 +287,17 @@ def run_client(args: argparse.Namespace) -> int:
                        defend_positive=DEFEND_SIDES[args.defend],
                        tick_budget_s=args.tick_budget or None)
     name = f"{spec.package[-20:]}-{color.letter}{args.number}".replace("_", "-")
+    key = None
+    if args.team_key is not None:
+        from framework.protocol.team_key import read_team_key
+        try:
+            key = read_team_key(args.team_key)
+        except ValueError as error:
+            print(f"kickoff client: --team-key: {error}", file=sys.stderr)
+            return 2
+        if args.protocol < 2:
+            print("kickoff client: --team-key needs --protocol 2", file=sys.stderr)
+            return 2
     recorder = None
     if args.record:
         from framework.client.recording import Recorder
@@ -299,7 +313,7 @@ def run_client(args: argparse.Namespace) -> int:
                   file=sys.stderr)
             return 2
     connection = ClientConnection(brain, args.server, args.protocol, name, args.timeout,
-                                  recorder)
+                                  recorder, key=key)
 
     def stop(signum, frame) -> None:
         connection.stop()
@@ -342,6 +356,8 @@ def run_team(args: argparse.Namespace) -> int:
              args.log_level, "--log-format", args.log_format]
     if args.duration is not None:
         extra += ["--duration", str(args.duration)]
+    if args.team_key is not None:
+        extra += ["--team-key", args.team_key]
     stopping = False
 
     def stop(signum, frame) -> None:

@@ -58,17 +58,19 @@ class ClientConnection:
         timeout_s: give up when the server is silent this long.
         recorder: if given, every datagram from the server and every one sent is written to it
             (:mod:`framework.client.recording`).
+        key: the team's key, sent in ``init`` (version 2) when the server asks for one
+            (:mod:`framework.protocol.team_key`).
     """
 
     def __init__(self, brain: RobotBrain, server: tuple[str, int], version: int = 2,
                  name: str = "kickoff-client", timeout_s: float = 5.0,
-                 recorder: Recorder | None = None) -> None:
+                 recorder: Recorder | None = None, key: str | None = None) -> None:
         self.brain = brain
         self.recorder = recorder
         self.server = server
         self.version = version
         self.timeout_s = timeout_s
-        self.init = msg.Init(version, brain.number, brain.color, name)
+        self.init = msg.Init(version, brain.number, brain.color, name, key=key)
         family = socket.AF_INET6 if ":" in server[0] else socket.AF_INET
         self.sock = socket.socket(family, socket.SOCK_DGRAM)
         self.sock.setblocking(False)

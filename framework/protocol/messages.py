@@ -43,6 +43,8 @@ MAX_ROBOT_NUMBER = 11
 REFEREE_ID = 99
 """The IDNum of ``hear`` messages that come from the referee."""
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_.:@+-]{1,32}")
+KEY_PATTERN = re.compile(r"[A-Za-z0-9_.:@+/=-]{8,128}")
+"""A team key (version 2): 8-128 letters, digits or ``_ . : @ + / = -`` (base64 fits)."""
 ERROR_CODE_PATTERN = re.compile(r"[a-z][a-z0-9-]{0,31}")
 ROLE_ID_MAX = 0xFFFFFF
 
@@ -77,11 +79,14 @@ def _integer(node: Node, what: str, low: int, high: int) -> int:
     if isinstance(node, Atom) and not node.quoted and _INTEGER.fullmatch(node.text):
         # Count the digits before converting: Python refuses to turn more than 4300 digits
         # into an int (with a plain ValueError), and no field needs more than its bounds have.
-        digits = len(node.text.lstrip("+-").lstrip("0"))
-        if digits > len(str(max(abs(low), abs(high)))):
+        # (Leading zeros count too, so they go first.)
+        text = node.text
+        sign = "-" if text[0] == "-" else ""
+        significant = text.lstrip("+-").lstrip("0") or "0"
+        if len(significant) > len(str(max(abs(low), abs(high)))):
             raise _fail(node, f"{what} must be between {low} and {high}, found a number of "
-                              f"{digits} digits")
-        value = int(node.text)
+                              f"{len(significant)} digits")
+        value = int(sign + significant)
         if low <= value <= high:
             return value
         raise _fail(node, f"{what} must be between {low} and {high}, found {value}")
@@ -376,7 +381,9 @@ class Init(Message):
     """``(init (version VerNum) (number RoboNum) (Color) (global2) (Myname UserName))``.
 
     Asks the server for a robot. ``name`` is the client computer's name (letters, digits and
-    ``_ . : @ + -``, at most 32 characters). The parts may come in any order.
+    ``_ . : @ + -``, at most 32 characters). The parts may come in any order. Version 2 may add
+    ``(key TeamKey)``: the team's secret, when the server was given one for the team
+    (docs/protocol.md, "Team keys").
     """
 
     version: int
@@ -384,6 +391,7 @@ class Init(Message):
     team: Team
     name: str
     frame: str = "global2"
+    key: str | None = None
 
     HEAD: ClassVar[str] = "init"
     FORM: ClassVar[str] = "(init (version 1) (number 3) (blue) (global2) (Myname lab-pc-07))"
@@ -397,15 +405,23 @@ class Init(Message):
             raise ValueError("Init.name must be 1-32 letters, digits or _ . : @ + -")
         if self.frame != "global2":
             raise ValueError("Init.frame must be 'global2' (the only frame the seed defines)")
+        if self.key is not None:
+            if self.version < 2:
+                raise ValueError("Init.key needs protocol version 2")
+            if not KEY_PATTERN.fullmatch(self.key):
+                raise ValueError("Init.key must be 8-128 letters, digits or _ . : @ + / = -")
 
     def to_sexp(self) -> list:
-        return [Symbol("init"), [Symbol("version"), self.version],
-                [Symbol("number"), self.number], [Symbol(self.team.value)],
-                [Symbol(self.frame)], [Symbol("Myname"), Symbol(self.name)]]
+        parts = [Symbol("init"), [Symbol("version"), self.version],
+                 [Symbol("number"), self.number], [Symbol(self.team.value)],
+                 [Symbol(self.frame)], [Symbol("Myname"), Symbol(self.name)]]
+        if self.key is not None:
+            parts.append([Symbol("key"), Symbol(self.key)])
+        return parts
 
     @classmethod
     def from_sexp(cls, node: SList) -> Init:
-        version = number = team = name = None
+        version = number = team = name = team_key = None
         frame_seen = False
         for item in node.items[1:]:
             part = _list(item, "each part of (init ...)")
@@ -433,6 +449,15 @@ class Init(Message):
                 if not NAME_PATTERN.fullmatch(name):
                     raise _fail(part[1], "UserName must be 1-32 letters, digits or _ . : @ + - "
                                          f"(no spaces), found {name!r}")
+            elif key == "key":
+                _list(part, "(key TeamKey)", 2)
+                if team_key is not None:
+                    raise _fail(part, "the team key is given twice; send (key ...) once")
+                team_key = _word(part[1], "TeamKey")
+                if not KEY_PATTERN.fullmatch(team_key):
+                    raise _fail(part[1], "TeamKey must be 8-128 letters, digits or "
+                                         "_ . : @ + / = - (the key file the course team gave "
+                                         "you)")
             else:
                 raise _fail(part, f"unknown part ({key or '?'} ...) in (init ...); the form is "
                                   f"{cls.FORM}")
@@ -446,7 +471,9 @@ class Init(Message):
             raise _fail(node, f"(init ...) lacks {', '.join(missing)}; the form is {cls.FORM}")
         assert version is not None and number is not None and team is not None  # not missing
         assert name is not None
-        return cls(version=version, number=number, team=team, name=name)
+        if team_key is not None and version < 2:
+            raise _fail(node, "(key ...) is a version-2 part: send (version 2)")
+        return cls(version=version, number=number, team=team, name=name, key=team_key)
 
 
 @dataclass(frozen=True)

@@ -14,6 +14,7 @@ import time
 from framework.gui.cli import add_gui_options, serve_with_gui
 from framework.options import add_logging_options, port, positive
 from framework.process import add_priority_options, claim_the_machine
+from framework.protocol.team_key import read_team_key
 from framework.radio.transport import SinkUrl, check_radio_plan, open_sink, parse_sink_url
 from framework.server.endpoints import (
     DEFAULT_CLIENT_PORT,
@@ -23,6 +24,7 @@ from framework.server.endpoints import (
     udp_url_or_none,
 )
 from framework.world.field import FIELD_NAMES
+from framework.world.state import Team
 
 
 def sink(text: str) -> SinkUrl:
@@ -30,6 +32,17 @@ def sink(text: str) -> SinkUrl:
     the server opens each port once, when it starts)."""
     try:
         return parse_sink_url(text)
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
+
+
+def team_key(text: str) -> tuple[Team, str]:
+    """An argparse type: ``blue=FILE`` or ``yellow=FILE``, read into (team, key)."""
+    name, _, path = text.partition("=")
+    if name not in [team.value for team in Team] or not path:
+        raise argparse.ArgumentTypeError(f"expected blue=FILE or yellow=FILE, got {text!r}")
+    try:
+        return Team(name), read_team_key(path)
     except ValueError as error:
         raise argparse.ArgumentTypeError(str(error)) from None
 
@@ -69,6 +82,11 @@ def register(commands, bench_targets) -> None:
                         help="field geometry (default ssl2010, the seed's rules)")
     server.add_argument("--client-timeout", type=positive, default=1.0, metavar="S",
                         help="disconnect a client silent for S seconds (default 1.0)")
+    server.add_argument("--team-key", type=team_key, action="append", default=[],
+                        metavar="TEAM=FILE",
+                        help="only clients that send the key in FILE (its first line) may "
+                             "claim TEAM's robots, e.g. blue=blue.key; once per team (default: "
+                             "no keys, every client may claim any robot)")
     server.add_argument("--silent-stop", type=positive, default=None, metavar="S",
                         help="command STOP to the robot of a client silent for more than S "
                              "seconds, keeping its session until --client-timeout (default "
@@ -119,7 +137,12 @@ def run_server(args: argparse.Namespace) -> int:
     from framework.world.state import Team
 
     log = logging.getLogger("kickoff.server")
-    config = ServerConfig(field=field_by_name(args.field), client_timeout_s=args.client_timeout)
+    keys = dict(args.team_key)
+    if len(keys) < len(args.team_key):
+        print("kickoff server: --team-key is given twice for one team", file=sys.stderr)
+        return 2
+    config = ServerConfig(field=field_by_name(args.field), client_timeout_s=args.client_timeout,
+                          team_keys=keys)
     if args.silent_stop is not None:
         config = dataclasses.replace(config, silent_stop_s=args.silent_stop)
     core = ServerCore(config, start_time=time.monotonic())

@@ -22,8 +22,10 @@ is counted in :attr:`ServerCore.counters`, logged and dropped.
 from __future__ import annotations
 
 import collections
+import hmac
 import logging
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from dataclasses import field as dataclass_field
 from typing import NamedTuple
@@ -94,6 +96,9 @@ class ServerConfig:
         tracker: the Kalman filter's settings.
         vision_clock: how cameras' capture times are checked (:mod:`.vision_clock`).
         log_size: connection-log lines kept in memory (for the GUI).
+        team_keys: the secret of each team that has one (``kickoff server --team-key``): an
+            ``init`` for that team's robots is accepted only with ``(key ...)`` holding it
+            (protocol version 2). A team without a key is open to every client, as in the seed.
     """
 
     field: FieldGeometry = dataclass_field(default_factory=field_by_name)
@@ -105,6 +110,7 @@ class ServerConfig:
     tracker: TrackerConfig = dataclass_field(default_factory=TrackerConfig)
     vision_clock: VisionClockConfig = dataclass_field(default_factory=VisionClockConfig)
     log_size: int = 1000
+    team_keys: Mapping[Team, str] = dataclass_field(default_factory=dict)
 
 
 def _round(value: float, digits: int) -> float:
@@ -358,6 +364,17 @@ class ServerCore:
             return self._refuse(address, init, now, "bad-number",
                                 f"RoboNum {init.number} does not exist on this field; choose "
                                 f"1-{limit}")
+        team_key = self.config.team_keys.get(init.team)
+        if team_key is not None and not (init.key is not None and hmac.compare_digest(
+                init.key.encode(), team_key.encode())):
+            # Checked before anything else about the robot: without the key, a client learns
+            # nothing about who holds it.
+            team = init.team.value
+            return self._refuse(
+                address, init, now, "bad-key",
+                f"team {team}'s robots need the team's key: send (version 2) and (key ...) "
+                f"in init, e.g. kickoff client --team-key FILE" if init.key is None else
+                f"the key in (key ...) is not team {team}'s; check the key file you were given")
         owner = self.sessions.owner(init.team, init.number)
         previous = self.sessions.get(address)
         if owner is not None and owner is not previous:

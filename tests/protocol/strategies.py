@@ -22,8 +22,11 @@ referee_states = st.builds(msg.RefereeState, stage=enum_names, command=enum_name
                            yellow_score=st.integers(0, 255), time_left_s=finite,
                            positive_half=teams)
 
-inits = st.builds(msg.Init, version=st.sampled_from(msg.PROTOCOL_VERSIONS), number=numbers,
-                  team=teams, name=names)
+inits = st.one_of(
+    st.builds(msg.Init, version=st.sampled_from(msg.PROTOCOL_VERSIONS), number=numbers,
+              team=teams, name=names),
+    st.builds(msg.Init, version=st.just(2), number=numbers, team=teams, name=names,
+              key=st.from_regex(msg.KEY_PATTERN, fullmatch=True)))
 coms = st.builds(msg.Com, vel_mmps=non_negative, dir_deg=finite, omega_degps=finite,
                  kick_mode=st.integers(0, 1), kick_power=st.integers(0, 15),
                  dribble_mode=st.integers(0, 3))

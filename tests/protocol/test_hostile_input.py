@@ -266,3 +266,9 @@ def test_the_grammar_reaches_lists_and_atoms():
     tree = parse("(com (1 2 3))")
     assert isinstance(tree, SList) and list(_atoms(tree)) == [(0,), (1, 0), (1, 1), (1, 2)]
     assert _replace(tree, (1, 2), "9" * 5) == "(com (1 2 99999))"
+
+
+def test_leading_zeros_do_not_count_towards_the_digits():
+    zeros = "0" * 4400  # more digits than int() takes from text, all but one of them zeros
+    com = msg.decode_client(f"(com (100 0 0 +{zeros}1 -00 3))".encode())
+    assert com.options == (1, 0, 3)
