@@ -184,8 +184,8 @@ def run_server(args: argparse.Namespace) -> int:
     finally:
         server.close()  # the robots' last packets: STOP, kicker disarmed
     counters = {**core.counters, **server.radio_counters()}
-    log.info("stopped (%s) after %d cycles (%d missed); counters: %s",
-             server.stop_reason or "--duration", stats.cycles, stats.missed_cycles,
+    log.info("stopped after %d cycles (%d missed; %s); counters: %s", stats.cycles,
+             stats.missed_cycles, server.stop_reason or "--duration",
              dict(sorted(counters.items())))
     return 0
 

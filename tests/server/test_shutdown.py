@@ -96,8 +96,8 @@ def test_a_signal_ends_the_server_with_its_counters_and_stop_packets(signum):
         os.close(slave)
     assert process.returncode == 0, stderr
     name = signal.Signals(signum).name
-    assert re.search(rf"stopped \({name}\) after \d+ cycles .*counters: \{{.*'client\.com': \d+",
-                     stderr), stderr
+    assert re.search(rf"stopped after \d+ cycles \(\d+ missed; {name}\); counters: \{{.*"
+                     rf"'client\.com': \d+", stderr), stderr
     sent = int(re.search(r"'radio\.blue\.sent': (\d+)", stderr).group(1))
     packets = PacketFramer().feed(bytes(received))
     assert sent == len(packets)             # what the log says went out, the modem received
