@@ -7,6 +7,12 @@ when it stops. A datagram that is not a valid server message is counted, logged 
 times) and ignored. It stops when told to (:meth:`ClientConnection.stop`, SIGINT/SIGTERM in
 :func:`run_client`), after ``duration_s``, or when the server has been silent for
 ``timeout_s`` (before the first answer: when no ``init`` was answered within it).
+
+When the ``see`` stop coming (the server dropped the session: the client was paused, or slow,
+longer than the server's timeout; or the server restarted), it sends ``init`` again until the
+server answers, and plays on: :data:`REINIT_AFTER_S` after the last ``see``, or, before the first
+``see`` of a session, :data:`FIRST_SEE_GRACE_S` after the server's answer (a lockstep match
+starts only when every client is connected).
 """
 
 from __future__ import annotations
@@ -27,6 +33,10 @@ __all__ = ["ClientConnection", "parse_server"]
 log = logging.getLogger("kickoff.client")
 MAX_DATAGRAM_BYTES = 65535
 INIT_RETRY_S = 0.25
+REINIT_AFTER_S = 0.5
+"""No ``see`` for this long (30 frames) after sees came: the session is gone, ``init`` again."""
+FIRST_SEE_GRACE_S = 3.0
+"""How long a session may wait for its first ``see`` before the client sends ``init`` again."""
 MALFORMED_REPORTS = 3
 
 
@@ -76,6 +86,8 @@ class ClientConnection:
         self.sock.setblocking(False)
         self.connected = False
         self.counters: collections.Counter[str] = collections.Counter()
+        self._connected_at = 0.0
+        self._last_see: float | None = None
         self._stopping = False
         self._selector = selectors.DefaultSelector()
         self._selector.register(self.sock, selectors.EVENT_READ)
@@ -118,6 +130,14 @@ class ClientConnection:
                                 self.brain.color.value, self.brain.number, *self.server, what,
                                 self.timeout_s)
                     break
+                if self.connected and self._session_lost(now):
+                    self.connected = False
+                    self.counters["reinit"] += 1
+                    log.warning("robot %s %d: no see from the server for %.1f s; its session "
+                                "may have ended (a pause, or a server restart): sending init "
+                                "again", self.brain.color.value, self.brain.number,
+                                now - max(self._last_see or 0.0, self._connected_at))
+                    next_init = now
                 if not self.connected and now >= next_init:
                     self._send(self.init)
                     next_init = now + INIT_RETRY_S
@@ -131,6 +151,17 @@ class ClientConnection:
         log.info("robot %s %d: %s; %s; socket: %s", self.brain.color.value, self.brain.number,
                  reason, self.brain.summary(), dict(sorted(self.counters.items())))
         return reason
+
+    def _session_lost(self, now: float) -> bool:
+        """True when the ``see`` stopped coming (see the module docstring)."""
+        if self._last_see is not None and self._last_see >= self._connected_at:
+            return now - self._last_see > REINIT_AFTER_S
+        return now - self._connected_at > FIRST_SEE_GRACE_S
+
+    def _connect(self) -> None:
+        if not self.connected:
+            self.connected = True
+            self._connected_at = time.monotonic()
 
     def _drain(self) -> int:
         """Handle every waiting datagram; returns how many came from the server."""
@@ -163,8 +194,9 @@ class ClientConnection:
             return
         self.counters[f"received.{message.HEAD}"] += 1
         if isinstance(message, msg.See):
-            self.connected = True  # a see means the server has our session, even if the
+            self._connect()  # a see means the server has our session, even if the
             # init reply was missed; and it waits for our com
+            self._last_see = time.monotonic()
             com, says = self.brain.on_see(message)
             # The says first: the com ends this robot's turn, and the lockstep server relays
             # a frame's says to the teammates once every com is in (docs/protocol.md).
@@ -179,7 +211,7 @@ class ClientConnection:
                     log.info("robot %s %d: connected to %s:%d (protocol version %d)",
                              self.brain.color.value, self.brain.number, *self.server,
                              message.version)
-                self.connected = True
+                self._connect()
         elif isinstance(message, msg.Geometry):
             self.brain.on_geometry(message)
         elif isinstance(message, msg.Error):
