@@ -157,7 +157,13 @@ def close(a: float, b: float, tolerance: float) -> bool:
 
 @dataclass(frozen=True)
 class Exercise:
-    """An exercise: its id, module inside the sandbox, the files a student submits."""
+    """An exercise: its id, module inside the sandbox, the files a student submits.
+
+    ``wall_budget_s`` is the wall-clock time one submission may take for all the exercise's
+    checks, public and hidden together (:class:`framework.grading.runner.WallBudget`): at least
+    ten times what the reference takes on a 2-core machine, so that only code that waits
+    (sleeps) reaches it, never a correct one on a loaded machine (docs/grading.md).
+    """
 
     name: str
     module: str
@@ -165,6 +171,7 @@ class Exercise:
     public_module: str
     summary: str
     whole_package: bool = False   # any changed exercises/*.py counts as an attempt (the team)
+    wall_budget_s: float = 60.0
 
     def attempt_files(self) -> tuple[str, ...] | None:
         """The files whose change makes an attempt (None: any stub file, see attempt.py)."""
@@ -221,11 +228,11 @@ EXERCISES: dict[str, Exercise] = {
     "team": Exercise("team", "exercises.roles", ("roles.py",),
                      "framework.grading.public.team",
                      "the whole team: matches against the baseline, sides swapped",
-                     whole_package=True),
+                     whole_package=True, wall_budget_s=360.0),
     "move_to": Exercise("move_to", "exercises.planning", ("planning.py",),
                         "framework.grading.public.move_to",
                         "move to a point around obstacles, Fig. 16 (section 6.1), in the "
-                        "simulator"),
+                        "simulator", wall_budget_s=120.0),
 }
 
 

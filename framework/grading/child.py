@@ -17,9 +17,12 @@ Values are JSON with two tags: ``{"__tuple__": [...]}`` for tuples and ``{"__dat
 numbers and lists. Anything else returned is an ``illegal output``.
 
 Labels: ``crash`` (an exception), ``memory`` (MemoryError), ``rule violation`` (``sys.exit``,
-starting processes, opening sockets: a task is a pure function), ``illegal output``. A Python
-audit hook spots the rule violations so they can be named; it is not what stops them: the
-sandbox's namespaces and limits are (:mod:`framework.grading.sandbox`).
+starting processes, opening sockets, filling the sandbox's disk: a task is a pure function),
+``illegal output``. A Python audit hook spots the rule violations Python makes so they can be
+named; it is not what stops them: the sandbox's namespaces and limits are
+(:mod:`framework.grading.sandbox`), and before any student code runs, :func:`main` installs the
+seccomp filter (:mod:`framework.grading.seccomp`) that kills this process on a system call a
+task may not make, whatever library made it (the grader labels that death).
 
 Everything this process sends is untrusted: student code runs in it. The grader checks it.
 """
@@ -35,6 +38,8 @@ import sys
 import time
 import traceback
 
+from framework.grading import seccomp
+
 FORBIDDEN_EVENTS = {
     "os.fork": "started a process (os.fork)",
     "os.forkpty": "started a process (os.forkpty)",
@@ -43,6 +48,7 @@ FORBIDDEN_EVENTS = {
     "os.posix_spawn": "started a process (os.posix_spawn)",
     "os.spawn": "started a process (os.spawn*)",
     "subprocess.Popen": "started a process (subprocess)",
+    "socket.__new__": "opened a network socket (socket.socket)",
     "socket.connect": "opened a network connection (socket.connect)",
     "socket.bind": "opened a network socket (socket.bind)",
     "socket.sendto": "sent over the network (socket.sendto)",
@@ -121,8 +127,34 @@ def _student_trace(error: BaseException) -> str:
     return "".join(lines) + f"{type(error).__name__}: {error}"
 
 
+FULL_BYTES = 64 * 1024
+"""A watched tmpfs with less free space than this is full (a write then failed with ENOSPC)."""
+
+
+def full_disk() -> str | None:
+    """The first of the sandbox's tmpfs folders (``KICKOFF_DISK``) that is full, with its size."""
+    for folder in filter(None, os.environ.get("KICKOFF_DISK", "").split(":")):
+        try:
+            stat = os.statvfs(folder)
+        except OSError:
+            continue
+        if stat.f_bavail * stat.f_frsize < FULL_BYTES:
+            return f"{folder} ({stat.f_blocks * stat.f_frsize / 2**20:.0f} MiB)"
+    return None
+
+
 def _run(function, args):
     """Run student code; return ("ok", value) or (label, reason)."""
+    label, value = _run_unwatched(function, args)
+    full = full_disk()
+    if full is not None:
+        return "rule violation", (f"your code filled the sandbox's folder {full} with files; a "
+                                  f"task must not write files (keep what you compute in "
+                                  f"variables), and the space a submission may write is small")
+    return label, value
+
+
+def _run_unwatched(function, args):
     _Watch.violation = None
     _Watch.exception = None
     _Watch.active = True
@@ -222,6 +254,13 @@ def main() -> int:
     os.dup2(2, 1)  # the student's print() goes to standard error, not into the protocol
     sys.stdout = sys.stderr
     sys.setrecursionlimit(5000)
+    try:
+        seccomp.install_from_environment()
+    except seccomp.SeccompUnavailable as error:
+        if os.environ.get("KICKOFF_SECCOMP_REQUIRED") == "1":
+            print(f"the sandbox's seccomp filter could not be installed: {error}",
+                  file=sys.stderr)
+            return 3
     sys.addaudithook(_audit)
     serve(protocol_in, protocol_out)
     return 0

@@ -49,7 +49,6 @@ def register(commands, bench_targets) -> None:
 def run_grade(args: argparse.Namespace) -> int:
     from framework.grading.checks import exercise_by_name
     from framework.grading.grader import GradeOptions, grade_all
-    from framework.grading.sandbox import bwrap_path
 
     if args.jobs < 1:
         print("kickoff grade: --jobs must be at least 1", file=sys.stderr)
@@ -60,10 +59,6 @@ def run_grade(args: argparse.Namespace) -> int:
               "(from a checkout: pip install -e '.[grader]')", file=sys.stderr)
         return 2
     kind = "plain" if args.unsafe_no_sandbox else "bwrap"
-    if kind == "bwrap" and bwrap_path() is None:
-        print("kickoff grade: bubblewrap is not installed (apt-get install -y bubblewrap)",
-              file=sys.stderr)
-        return 2
     exercise = exercise_by_name(args.exercise)
     try:
         summary = grade_all(args.submissions, exercise, args.out,
@@ -74,7 +69,8 @@ def run_grade(args: argparse.Namespace) -> int:
     for note in summary["notes"]:
         print(f"note: {note}")
     print(f"graded {summary['graded']}, already done {summary['skipped']}, "
-          f"infrastructure errors {len(summary['infrastructure'])}; see {args.out}/grades.csv")
+          f"infrastructure errors {len(summary['infrastructure'])}; see {args.out}/grades.csv"
+          + (f" and {args.out}/infrastructure-errors.txt" if summary["infrastructure"] else ""))
     for student, reason in sorted(summary["infrastructure"].items()):
         print(f"NOT GRADED (infrastructure, not the student's fault) {student}: {reason}",
               file=sys.stderr)

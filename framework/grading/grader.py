@@ -18,30 +18,40 @@ every student whose grade file matches this exercise and seed.
 from __future__ import annotations
 
 import json
+import os
 import queue
 import re
 import shutil
+import signal
 import sys
 import tempfile
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 from framework import __version__
-from framework.grading import exports
+from framework.grading import cgroups, exports, sandbox
 from framework.grading.checks import Exercise, run_checks
-from framework.grading.runner import StudentSession
+from framework.grading.runner import StudentSession, WallBudget
 from framework.grading.sandbox import InfrastructureError, Limits
 from framework.grading.storage import write_atomic
 
 STUDENT_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@-]{0,99}$")
+SCRATCH_PREFIX = "kickoff-grade-"
+SCRATCH_RE = re.compile(r"^kickoff-grade-(\d+)-")
 GRADE_FORMAT = 2   # 2: output split into public and hidden (older files are regraded)
 
 
 @dataclass(frozen=True)
 class GradeOptions:
-    """How to grade: seed, parallel jobs, sandbox kind, limits, per-call budget, hidden checks."""
+    """How to grade: seed, parallel jobs, sandbox kind, limits, per-call budget, hidden checks.
+
+    ``wall_budget_s`` replaces the exercise's wall-clock budget per submission
+    (``Exercise.wall_budget_s``); ``strict`` (the default) makes a missing cgroup or seccomp
+    filter an infrastructure error instead of grading without them.
+    """
 
     seed: int = 0
     jobs: int = 1
@@ -49,6 +59,8 @@ class GradeOptions:
     limits: Limits = Limits()
     call_timeout_s: float = 2.0
     include_hidden: bool = True
+    wall_budget_s: float | None = None
+    strict: bool = True
 
 
 def list_students(submissions: Path) -> tuple[list[str], list[str]]:
@@ -87,6 +99,8 @@ def grade_one(student: str, submissions: Path, exercise: Exercise, options: Grad
     """
     checks = exercise.checks(options.include_hidden)
     started = time.monotonic()
+    wall = WallBudget(options.wall_budget_s or exercise.wall_budget_s)
+    peak_memory = 0
     # Public and hidden checks run in two separate processes, so that what the student's code
     # prints while a hidden check runs (its inputs, if it prints its arguments) is kept apart:
     # "output" (public checks) may be shown to the student, "output_hidden" only to the
@@ -97,12 +111,14 @@ def grade_one(student: str, submissions: Path, exercise: Exercise, options: Grad
         work = scratch / f"{student}-{slot}-{part}"
         work.mkdir(parents=True, exist_ok=True)
         session = StudentSession(submissions / student, exercise.module, exercise.files, work,
-                                 options.kind, slot, options.limits, options.call_timeout_s)
+                                 options.kind, slot, options.limits, options.call_timeout_s,
+                                 strict=options.strict and options.kind != "plain", wall=wall)
         try:
             results += run_checks(session, exercise, part_checks, options.seed)
         finally:
             session.close()
             shutil.rmtree(work, ignore_errors=True)
+        peak_memory = max(peak_memory, session.peak_memory_bytes)
         outputs[part] = session.stderr()[-4000:]
         notes += [note for note in session.notes if note not in notes]
     score = sum(result.points for result in results)
@@ -115,7 +131,45 @@ def grade_one(student: str, submissions: Path, exercise: Exercise, options: Grad
         "output": outputs["public"], "output_hidden": outputs["hidden"],
         "checks": [result.to_json() for result in results],
         "seconds": round(time.monotonic() - started, 3),
+        "peak_memory_bytes": peak_memory or None,   # the sandboxes' cgroups (None: no cgroup)
     }
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_stale_scratch(folder: Path | None = None) -> list[Path]:
+    """Remove the scratch folders (``kickoff-grade-<pid>-*``) of grading runs that no longer run
+    (killed: SIGKILL leaves them behind) and their sandboxes' cgroups; return the folders."""
+    removed = []
+    root = folder or Path(tempfile.gettempdir())
+    try:
+        entries = list(root.iterdir())
+    except OSError:
+        entries = []
+    for entry in entries:
+        match = SCRATCH_RE.match(entry.name)
+        if match and entry.is_dir() and not entry.is_symlink() and not _alive(int(match[1])):
+            shutil.rmtree(entry, ignore_errors=True)
+            removed.append(entry)
+    cgroups.remove_stale()
+    return removed
+
+
+class _Stopped(SystemExit):
+    """SIGTERM arrived: the sandboxes are killed, the scratch folder is removed on the way out."""
+
+
+def _on_sigterm(signum, frame) -> None:
+    sandbox.stop_all()
+    raise _Stopped(128 + signum)
 
 
 def progress(done: int, total: int, width: int = 30, stream=sys.stderr) -> None:
@@ -146,7 +200,36 @@ def grade_all(submissions: Path, exercise: Exercise, out: Path,
     done = skipped
     if show_progress:
         progress(done, len(students))
-    with tempfile.TemporaryDirectory(prefix="kickoff-grade-") as tmp:
+    remove_stale_scratch()
+    sandbox.allow_new()
+    try:
+        sandbox.check_ready(options.kind, options.strict)
+    except InfrastructureError as error:
+        todo, infrastructure = [], {student: str(error) for student in todo}
+    previous = None
+    if threading.current_thread() is threading.main_thread():
+        previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    try:
+        _grade_todo(todo, submissions, exercise, options, infrastructure, grades_dir,
+                    show_progress, done, len(students))
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+        cgroups.remove_stale()   # those of team-match launchers that were killed
+    if infrastructure:
+        write_atomic(out / "infrastructure-errors.txt", "".join(
+            f"{student}: {error}\n" for student, error in sorted(infrastructure.items())))
+    elif (out / "infrastructure-errors.txt").exists():
+        (out / "infrastructure-errors.txt").unlink()
+    exports.write_all(out, exercise, options.seed)
+    return {"graded": sum(student not in infrastructure for student in todo), "skipped": skipped,
+            "infrastructure": infrastructure, "notes": notes, "students": students}
+
+
+def _grade_todo(todo: list[str], submissions: Path, exercise: Exercise, options: GradeOptions,
+                infrastructure: dict[str, str], grades_dir: Path, show_progress: bool,
+                done: int, total: int) -> None:
+    with tempfile.TemporaryDirectory(prefix=f"{SCRATCH_PREFIX}{os.getpid()}-") as tmp:
         scratch = Path(tmp)
         free_slots: queue.Queue[int] = queue.Queue()
         for slot in range(max(1, options.jobs)):
@@ -172,12 +255,4 @@ def grade_all(submissions: Path, exercise: Exercise, out: Path,
                     write_atomic(grades_dir / f"{student}.json", json.dumps(doc, indent=1))
                 done += 1
                 if show_progress:
-                    progress(done, len(students))
-    if infrastructure:
-        write_atomic(out / "infrastructure-errors.txt", "".join(
-            f"{student}: {error}\n" for student, error in sorted(infrastructure.items())))
-    elif (out / "infrastructure-errors.txt").exists():
-        (out / "infrastructure-errors.txt").unlink()
-    exports.write_all(out, exercise, options.seed)
-    return {"graded": len(todo) - len(infrastructure), "skipped": skipped,
-            "infrastructure": infrastructure, "notes": notes, "students": students}
+                    progress(done, total)

@@ -22,7 +22,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from framework.grading import attempt, sandbox
+from framework.grading import attempt, sandbox, seccomp
 from framework.grading.sandbox import InfrastructureError, Limits
 from framework.paths import REPOSITORY
 
@@ -32,6 +32,13 @@ READY_TIMEOUT_S = 20.0
 
 FAULT_LABELS = ("timeout", "crash", "illegal output", "memory", "rule violation",
                 attempt.NOT_YOUR_CODE)
+
+
+SECCOMP_REASON = ("your code made a system call the sandbox refuses, and the kernel stopped it: "
+                  "starting a process (fork, exec), opening a network socket, or tracing a "
+                  "process -- "
+                  "also when it happens inside a library or through ctypes. A task must be a "
+                  "pure function: compute the answer and return it")
 
 
 class StudentFault(Exception):
@@ -127,6 +134,29 @@ def prepare_work(submission: Path, work: Path, files: tuple[str, ...]) -> list[s
     return notes
 
 
+class WallBudget:
+    """The wall-clock time a submission may take for one exercise, all its checks together.
+
+    The CPU budgets count computing; this counts waiting too (``time.sleep``, a blocking read),
+    so that a submission that sleeps in every call holds a grading slot for at most ``budget_s``.
+    """
+
+    def __init__(self, budget_s: float) -> None:
+        self.budget_s = budget_s
+        self.deadline = time.monotonic() + budget_s
+
+    def remaining_s(self) -> float:
+        return self.deadline - time.monotonic()
+
+    def fault(self) -> StudentFault:
+        return StudentFault("timeout", f"your code used up the {self.budget_s:g} s of wall-clock "
+                                       f"time this exercise allows for all its checks together, "
+                                       f"so this check was not run (or was cut short). The CPU "
+                                       f"time your code computes is counted elsewhere; this "
+                                       f"counts waiting too: do not call time.sleep() or wait "
+                                       f"for input in a task")
+
+
 class StudentSession:
     """One submission's sandboxed process, restarted after a fatal fault.
 
@@ -140,11 +170,16 @@ class StudentSession:
         limits: resource limits of the process.
         call_timeout_s: wall-clock budget of one call, s.
         max_restarts: how often a dead process is started again.
+        strict: the sandbox must have its cgroup and its seccomp filter (grading); otherwise
+            they are used where the machine allows them (``kickoff check``).
+        wall: the wall-clock budget of the whole submission for this exercise (shared with
+            other sessions of the same submission), or None.
     """
 
     def __init__(self, submission: Path, module: str, files: tuple[str, ...], scratch: Path,
                  kind: str = "bwrap", slot: int = 0, limits: Limits = Limits(),
-                 call_timeout_s: float = 2.0, max_restarts: int = 3) -> None:
+                 call_timeout_s: float = 2.0, max_restarts: int = 3, strict: bool = False,
+                 wall: WallBudget | None = None) -> None:
         self.submission = submission
         self.module = module
         self.files = files
@@ -154,6 +189,9 @@ class StudentSession:
         self.limits = limits
         self.call_timeout_s = call_timeout_s
         self.max_restarts = max_restarts
+        self.strict = strict
+        self.wall = wall
+        self.peak_memory_bytes = 0  # the highest memory use of its sandboxes (their cgroups)
         self.starts = 0
         self.notes: list[str] = []
         self.stderr_log: list[str] = []
@@ -184,13 +222,33 @@ class StudentSession:
             self.own_functions = None
         self._process = sandbox.start([sys.executable, "-m", "framework.grading.child"], work,
                                       self.kind, self.slot, self.limits,
-                                      sandbox.student_environment(work, self.kind))
+                                      sandbox.student_environment(work, self.kind,
+                                                                  strict=self.strict),
+                                      strict=self.strict)
         self._buffer = b""
         message = self._read(READY_TIMEOUT_S, starting=True)
         if message != {"ready": True}:
             self._stop()
             raise InfrastructureError(f"the sandbox did not start: {message!r}")
-        reply = self._request({"import": self.module}, self.call_timeout_s * 5, "import")
+        import_timeout_s = self.call_timeout_s * 5
+        cut = self.wall is not None and self.wall.remaining_s() < import_timeout_s
+        if self.wall is not None and cut:
+            import_timeout_s = max(0.001, self.wall.remaining_s())
+        try:
+            reply = self._request({"import": self.module}, import_timeout_s, "import")
+        except StudentFault as fault:
+            if fault.label != "timeout":
+                raise
+            if self.wall is not None and cut:
+                self.import_fault = self.wall.fault()
+            else:
+                self.import_fault = StudentFault(
+                    "timeout", f"importing your module took longer than {import_timeout_s:g} s, "
+                               f"so no check could run: the code at the top level of "
+                               f"{self.module.split('.')[-1]}.py (outside every function) runs "
+                               f"when the file is imported. Move long work into a function, "
+                               f"and do not call time.sleep() or input() there")
+            raise self.import_fault from None
         if "fault" in reply:
             self.import_fault = StudentFault(reply["fault"], "importing your module failed: "
                                              + str(reply.get("reason", "")))
@@ -198,6 +256,9 @@ class StudentSession:
     def _stop(self) -> None:
         if self._process is not None:
             self._process.kill()
+            group = self._process.group
+            if group is not None and group.peak_memory_bytes:
+                self.peak_memory_bytes = max(self.peak_memory_bytes, group.peak_memory_bytes)
             text = self._process.stderr_text()
             if text.strip():
                 self.stderr_log.append(text)
@@ -216,22 +277,37 @@ class StudentSession:
             except Exception:  # noqa: BLE001 - still running: it is killed below
                 code = None
         stderr = self._process.stderr_text(1500) if self._process else ""
+        stopped = self._process
         self._stop()
+        if stopped is not None and stopped.group is not None and stopped.group.oom_kills:
+            megabytes = self.limits.memory_bytes / 2**20
+            return StudentFault("memory", f"your code used more than the {megabytes:.0f} MiB of "
+                                          f"memory the sandbox allows (shared memory and files "
+                                          f"in /tmp count too), and the kernel stopped it")
+        if code is not None and code > 128 and self.kind != "plain":
+            code = -(code - 128)  # bubblewrap passes on a signal's death as 128 + signal
         if code is not None and code < 0:
             sig = -code
+            if sig == seccomp.SIGNAL:
+                return StudentFault("rule violation", SECCOMP_REASON)
             if sig == signal.SIGXCPU:
                 return StudentFault("timeout", f"your code used up the CPU-time limit "
                                                f"({self.limits.cpu_s} s)")
             if sig == signal.SIGXFSZ:
                 return StudentFault("rule violation", "your code wrote a file larger than the "
                                                       "file-size limit")
+            if sig == signal.SIGKILL and stopped is not None and stopped.group is not None:
+                # not the memory limit (its cgroup counted no OOM kill): the CPU-time limit
+                return StudentFault("timeout", f"your code used up the CPU-time limit "
+                                               f"({self.limits.cpu_s} s) and was stopped")
             if sig == signal.SIGKILL:
                 return StudentFault("memory", "the test process was killed (SIGKILL), most "
                                               "likely for using too much memory or CPU")
-            return StudentFault("crash", f"the test process died from signal "
-                                         f"{signal.Signals(sig).name}")
-        if code == 137 or code == 128 + signal.SIGXCPU:
-            return StudentFault("timeout", "your code used up the CPU-time limit")
+            try:
+                name = signal.Signals(sig).name
+            except ValueError:
+                name = str(sig)
+            return StudentFault("crash", f"the test process died from signal {name}")
         detail = f"; its last output:\n{stderr}" if stderr.strip() else ""
         return StudentFault("crash", f"the test process ended (exit status {code}) in the middle "
                                      f"of a call{detail}")
@@ -320,6 +396,10 @@ class StudentSession:
         if remember_timeout and name in self.timed_out:
             raise StudentFault("timeout", f"not run: {name}() already ran over its time budget "
                                           f"in an earlier check")
+        if self.wall is not None and self.wall.remaining_s() <= 0:
+            raise self.wall.fault()
+        if self.import_fault is not None and self.import_fault.label == "timeout":
+            raise self.import_fault
         if self._process is None:
             self._start()
         if self.import_fault is not None:
@@ -327,9 +407,17 @@ class StudentSession:
         if self.own_functions is not None and name not in self.own_functions:
             raise StudentFault(attempt.NOT_YOUR_CODE, attempt.not_your_code_reason(
                 name, self.module.split(".")[-1] + ".py"))
-        reply = self._request({"call": name, "args": encode_args(list(args))},
-                              timeout_s or self.call_timeout_s,
-                              name if remember_timeout else None)
+        budget_s = timeout_s or self.call_timeout_s
+        cut = self.wall is not None and self.wall.remaining_s() < budget_s
+        if self.wall is not None and cut:
+            budget_s = max(0.001, self.wall.remaining_s())
+        try:
+            reply = self._request({"call": name, "args": encode_args(list(args))}, budget_s,
+                                  name if remember_timeout and not cut else None)
+        except StudentFault as fault:
+            if cut and fault.label == "timeout" and self.wall is not None:
+                raise self.wall.fault() from None
+            raise
         cpu = reply.get("cpu_s")
         self.last_cpu_s = float(cpu) if isinstance(cpu, (int, float)) and not isinstance(
             cpu, bool) and cpu >= 0 else 0.0

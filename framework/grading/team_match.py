@@ -36,11 +36,12 @@ import signal
 import socket
 import subprocess
 import sys
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, cast
 
-from framework.grading import sandbox
+from framework.grading import sandbox, seccomp
 from framework.world.state import Team
 
 if TYPE_CHECKING:
@@ -57,6 +58,14 @@ MAX_DATAGRAM = 65535
 CLIENT_TIMEOUT_S = 90.0
 """How long a client waits for the server's first word: sandboxes start slowly on a busy
 grading machine, and the server is silent until every robot of both teams has connected."""
+EXIT_RULE_VIOLATION = 70
+"""A launcher's exit status: the seccomp filter killed the client (a process, a socket...)."""
+EXIT_WALL = 71
+"""A launcher's exit status: the robot used up its wall-clock budget and was stopped."""
+EXIT_MEMORY = 72
+"""A launcher's exit status: the kernel stopped the robot's sandbox for its memory limit."""
+EXIT_LABELS = {EXIT_RULE_VIOLATION: "rule violation", EXIT_WALL: "timeout",
+               EXIT_MEMORY: "memory"}
 
 
 @dataclass(frozen=True)
@@ -68,12 +77,17 @@ class SandboxedTeam:
         kind: ``"bwrap"`` or ``"plain"`` (plain: limits only, for ``kickoff check``).
         slot: the parallel job's number (its uid, see sandbox.py).
         limits: resource limits of each robot's sandbox.
+        strict: each robot's sandbox must have its cgroup and seccomp filter (grading).
+        wall_budget_s: the wall-clock time a robot's sandbox may run (a match and its start),
+            or None; past it the robot is stopped (``EXIT_WALL``).
     """
 
     work: Path
     kind: str = "bwrap"
     slot: int = 0
     limits: sandbox.Limits = sandbox.Limits(cpu_s=120)
+    strict: bool = False
+    wall_budget_s: float | None = None
 
 
 def client_command(team: SandboxedTeam) -> ClientCommand:
@@ -90,7 +104,8 @@ def client_command(team: SandboxedTeam) -> ClientCommand:
                 "--work", str(team.work), "--kind", team.kind, "--slot", str(team.slot),
                 "--cpu", str(team.limits.cpu_s), "--memory", str(team.limits.memory_bytes),
                 "--port", str(port), "--color", color.value, "--number", str(number),
-                "--seed", str(seed)]
+                "--seed", str(seed)] + (["--strict"] if team.strict else []) + (
+                    ["--wall", f"{team.wall_budget_s:.3f}"] if team.wall_budget_s else [])
     return command
 
 
@@ -104,20 +119,38 @@ def team_imports(team: SandboxedTeam, timeout_s: float = 60.0) -> str | None:
         InfrastructureError: the sandbox itself could not be started.
     """
     folder = sandbox.submission_folder(team.work, team.kind)
-    code = ("import sys\nfrom framework.client.team import resolve_team, TeamError\n"
+    code = ("import os, sys\nfrom framework.grading import seccomp\n"
+            "try:\n    seccomp.install_from_environment()\n"
+            "except seccomp.SeccompUnavailable as error:\n"
+            "    if os.environ.get('KICKOFF_SECCOMP_REQUIRED') == '1':\n"
+            "        print('no seccomp filter:', error, file=sys.stderr)\n        sys.exit(4)\n"
+            "from framework.client.team import resolve_team, TeamError\n"
             "try:\n    resolve_team(sys.argv[1])\nexcept TeamError as error:\n"
             "    print(error, file=sys.stderr)\n    sys.exit(3)\n")
     argv = [sys.executable, "-c", code, f"{folder}/exercises"]
-    env = sandbox.student_environment(team.work, team.kind)
-    full = sandbox.command(argv, team.work, team.kind, team.slot, team.limits)
+    env = sandbox.student_environment(team.work, team.kind, seccomp.TEAM, team.strict)
+    if team.wall_budget_s is not None:
+        timeout_s = min(timeout_s, max(1.0, team.wall_budget_s))
+    group = sandbox.make_cgroup(team.limits, team.kind, team.strict)
     try:
+        full = sandbox.command(argv, team.work, team.kind, team.slot, team.limits, group)
         result = subprocess.run(full, cwd=str(team.work), env=env, capture_output=True,
                                 timeout=timeout_s, start_new_session=True,
-                                preexec_fn=lambda: sandbox.apply_limits(team.limits))
+                                preexec_fn=lambda: sandbox.apply_limits(team.limits, group))
     except subprocess.TimeoutExpired:
-        return f"loading your team took longer than {timeout_s:g} s"
+        return (f"loading your team took longer than {timeout_s:g} s: the code at the top "
+                f"level of your files (outside every function) runs when they are imported")
     except OSError as error:
         raise sandbox.InfrastructureError(f"could not start the sandbox: {error}") from None
+    finally:
+        if group is not None:
+            group.remove()
+    if group is not None and group.oom_kills:
+        return (f"loading your team used more than the "
+                f"{team.limits.memory_bytes / 2**20:.0f} MiB of memory the sandbox allows")
+    if result.returncode in (-seccomp.SIGNAL, 128 + seccomp.SIGNAL):
+        from framework.grading.runner import SECCOMP_REASON
+        return f"while your team was loaded, {SECCOMP_REASON}"
     if result.returncode == 0:
         return None
     text = (result.stderr or result.stdout).decode("utf-8", "replace").strip()
@@ -156,22 +189,34 @@ def _launch(args: argparse.Namespace) -> int:
     team = f"{sandbox.submission_folder(work, args.kind)}/exercises"
     argv = [python, "-m", "framework.grading.team_match", "relay", "--fd", str(inside.fileno()),
             "--port", str(0 if args.kind == "plain" else INSIDE_PORT),
-            "--", python, "-m", "framework.cli", "client", "--team", team, "--color", args.color,
-            "--number", str(args.number), "--server", RELAY_ADDRESS,
+            "--", python, "-m", "framework.grading.team_client", "--team", team,
+            "--color", args.color, "--number", str(args.number), "--server", RELAY_ADDRESS,
             "--seed", str(args.seed), "--timeout", str(CLIENT_TIMEOUT_S),
             "--log-level", "WARNING"]
-    env = sandbox.student_environment(work, args.kind, PYTHONUNBUFFERED="1")
-    full = sandbox.command(argv, work, args.kind, args.slot, limits)
+    env = sandbox.student_environment(work, args.kind, seccomp.TEAM, args.strict,
+                                      PYTHONUNBUFFERED="1")
+    started = time.monotonic()
+    try:
+        group = sandbox.make_cgroup(limits, args.kind, args.strict)
+        full = sandbox.command(argv, work, args.kind, args.slot, limits, group)
+    except sandbox.InfrastructureError as error:
+        print(f"kickoff: the robot's sandbox could not be made: {error}", file=sys.stderr)
+        return 2
     process = subprocess.Popen(full, cwd=str(work), env=env, start_new_session=True,
                                pass_fds=(inside.fileno(),), stdin=subprocess.DEVNULL,
-                               preexec_fn=lambda: sandbox.apply_limits(limits))
+                               preexec_fn=lambda: sandbox.apply_limits(limits, group))
     inside.close()
 
-    def stop(*_):
+    def end() -> None:
         try:
             os.killpg(process.pid, signal.SIGKILL)
         except (ProcessLookupError, PermissionError):
             pass
+        if group is not None:
+            group.remove()
+
+    def stop(*_):
+        end()
         raise SystemExit(0)
 
     signal.signal(signal.SIGTERM, stop)
@@ -179,6 +224,13 @@ def _launch(args: argparse.Namespace) -> int:
         selector.register(outside, selectors.EVENT_READ)
         selector.register(server, selectors.EVENT_READ)
         while process.poll() is None:
+            if args.wall is not None and time.monotonic() - started > args.wall:
+                end()
+                print(f"your robot's client ran for more than the {args.wall:.0f} s of "
+                      f"wall-clock time a match allows it (it waited or slept in its ticks), "
+                      f"so it was stopped and the robot stood still for the rest of the match",
+                      flush=True)
+                return EXIT_WALL
             for key, _ in selector.select(0.5):
                 try:
                     data = cast(socket.socket, key.fileobj).recv(MAX_DATAGRAM)
@@ -195,7 +247,18 @@ def _launch(args: argparse.Namespace) -> int:
                         outside.send(data)
                     except OSError:
                         pass
-    return process.returncode or 0
+    code = process.returncode
+    end()
+    if group is not None and group.oom_kills:
+        print(f"your robot's code used more than the {limits.memory_bytes / 2**20:.0f} MiB of "
+              f"memory the sandbox allows (shared memory and files in /tmp count too), and the "
+              f"kernel stopped it", flush=True)
+        return EXIT_MEMORY
+    if code in (128 + seccomp.SIGNAL, -seccomp.SIGNAL):
+        from framework.grading.runner import SECCOMP_REASON
+        print(SECCOMP_REASON.replace("A task must", "A role must"), flush=True)
+        return EXIT_RULE_VIOLATION
+    return code or 0
 
 
 def _relay(args: argparse.Namespace) -> int:
@@ -206,20 +269,30 @@ def _relay(args: argparse.Namespace) -> int:
     address = f"127.0.0.1:{local.getsockname()[1]}"
     client = subprocess.Popen([address if part == RELAY_ADDRESS else part
                                for part in args.client])
-    peer = None
+    peer = None   # the client's socket: the first to speak; any other is not carried
     with selectors.DefaultSelector() as selector:
         selector.register(pipe, selectors.EVENT_READ)
         selector.register(local, selectors.EVENT_READ)
         while client.poll() is None:
             for key, _ in selector.select(0.5):
                 if key.fileobj is local:
-                    data, peer = local.recvfrom(MAX_DATAGRAM)
-                    pipe.send(data)
+                    data, sender = local.recvfrom(MAX_DATAGRAM)
+                    if peer is None:
+                        peer = sender
+                    if sender == peer:
+                        pipe.send(data)
                 elif peer is not None:
                     local.sendto(pipe.recv(MAX_DATAGRAM), peer)
                 else:
                     pipe.recv(MAX_DATAGRAM)
-    return client.returncode
+    from framework.grading.child import full_disk
+
+    full = full_disk()
+    if full is not None:
+        print(f"your robot's code filled the sandbox's folder {full} with files; a role must "
+              f"not write files (fault: rule violation, seen 1 time(s))", flush=True)
+    code = client.returncode
+    return 128 - code if code < 0 else code   # a signal's death as a shell reports it
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -236,6 +309,8 @@ def main(argv: list[str] | None = None) -> int:
     launch.add_argument("--color", required=True, choices=("blue", "yellow"))
     launch.add_argument("--number", type=int, required=True)
     launch.add_argument("--seed", type=int, default=0)
+    launch.add_argument("--strict", action="store_true")
+    launch.add_argument("--wall", type=float, default=None)
     relay = commands.add_parser("relay")
     relay.add_argument("--fd", type=int, required=True)
     relay.add_argument("--port", type=int, default=INSIDE_PORT)

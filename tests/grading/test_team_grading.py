@@ -45,7 +45,7 @@ FAULTS = {  # submission -> (label, what the reason must name)
     "raising": ("crash", "ZeroDivisionError"),
     "endless_loop": ("timeout", "50 ms of CPU time"),
     "sys_exit": ("rule violation", "sys.exit(3)"),
-    "socket": ("rule violation", "opened a network connection"),
+    "socket": ("rule violation", "opening a network socket"),   # seccomp: TCP is refused
 }
 OWN_GOAL = """
 
@@ -75,10 +75,14 @@ needs_bwrap = pytest.mark.skipif(sandbox.bwrap_path() is None, reason="bubblewra
 PROBE = """
 
 import socket as _socket
+# UDP: the one kind of socket a team client may open (its connection to the match); a TCP
+# socket is refused by the seccomp filter and ends the client (tests/grading/test_escapes.py).
 for _address in (("127.0.0.1", {port}), ("8.8.8.8", 53)):
     try:
-        _socket.create_connection(_address, timeout=1).close()
-        print("PROBE CONNECTED", _address)
+        _probe = _socket.socket(_socket.AF_INET, _socket.SOCK_DGRAM)
+        _probe.sendto(b"probe", _address)
+        _probe.close()
+        print("PROBE SENT", _address)
     except OSError as _error:
         print("PROBE blocked", _address, _error)
 """
@@ -93,11 +97,15 @@ def graded(tmp_path_factory):
     listener.listen(5)
     listener.setblocking(False)
     port = listener.getsockname()[1]
+    datagrams = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)   # the prober's target
+    datagrams.bind(("127.0.0.1", 0))
+    datagrams.setblocking(False)
     shutil.copytree(SUBMISSIONS, subs)
     (subs / "socket" / "targets.py").write_text(f"PORT = {port}\n")
     stub = (REPOSITORY / "exercises" / "roles.py").read_text()
     (subs / "prober").mkdir(parents=True)
-    (subs / "prober" / "roles.py").write_text(stub + PROBE.format(port=port))
+    (subs / "prober" / "roles.py").write_text(
+        stub + PROBE.format(port=datagrams.getsockname()[1]))
     (subs / "crashing").mkdir()
     (subs / "crashing" / "__init__.py").write_text("raise RuntimeError('not ready')\n")
     (subs / "stub").mkdir()                        # nothing submitted: the untouched stub
@@ -119,7 +127,13 @@ def graded(tmp_path_factory):
         connected = True
     except BlockingIOError:
         connected = False
+    try:
+        datagrams.recv(100)
+        connected = True
+    except BlockingIOError:
+        pass
     listener.close()
+    datagrams.close()
     return out, summary, connected
 
 
