@@ -97,8 +97,10 @@ def command_json(team: Team, number: int, command: RobotCommand, source: str) ->
             "radio": radio}
 
 
-def commands_json(core) -> list[dict]:
-    """The commands table of a :class:`framework.server.core.ServerCore`: every robot number."""
+def commands_json(core, now: float | None = None) -> list[dict]:
+    """The commands table of a :class:`framework.server.core.ServerCore`: every robot number.
+
+    With ``now``, what the radio sends at that moment (STOP for a client silent too long)."""
     rows = []
     for team in Team:
         for number in range(1, core.config.field.robots_per_team + 1):
@@ -108,7 +110,7 @@ def commands_json(core) -> list[dict]:
                 source = "client"
             else:
                 source = "none"
-            rows.append(command_json(team, number, core.command_for(team, number), source))
+            rows.append(command_json(team, number, core.command_for(team, number, now), source))
     return rows
 
 
@@ -151,7 +153,7 @@ def server_frame_json(core, now: float, world: WorldState | None = None,
                             number_of=lambda robot_id: robot_id - base + 1))
     frame["referee"] = referee_json(core.referee_state)
     frame["clients"] = clients_json(core, now)
-    frame["commands"] = commands_json(core)
+    frame["commands"] = commands_json(core, now)
     frame["manual"] = [[team.value, number] for team, number in sorted(
         core.overrides, key=lambda key: (key[0].value, key[1]))]
     frame["drawings"] = drawings_json(core)

@@ -197,3 +197,18 @@ def test_a_killed_clients_robot_is_stopped_within_100_ms_in_the_simulator():
     assert figures["last_motion_packet_s"] is None or figures["last_motion_packet_s"] < 0.1 + 0.05
     assert figures["at_rest_s"] is not None and figures["at_rest_s"] < 0.6
     assert figures["session_kept_s"] >= 0.9    # kept for the timeout, for a late client
+
+
+def test_the_gui_shows_stop_for_a_silent_clients_robot():
+    from framework.gui.snapshot import server_frame_json
+
+    core = ServerCore(ServerConfig(), start_time=0.0)
+    core.on_datagram(A, msg.Init(1, 4, Team.BLUE, "pc").encode(), 0.0)
+    core.on_datagram(A, b"(com (1500 0 0))", 0.0)
+
+    def shown_speed(now: float) -> float:
+        rows = server_frame_json(core, now)["commands"]
+        return next(r for r in rows if r["team"] == "blue" and r["number"] == 4)["protocol"][0]
+
+    assert shown_speed(0.05) == 1500.0
+    assert shown_speed(0.1) == 0.0      # what the radio sends: STOP, the client is silent
