@@ -13,7 +13,9 @@
  *   kfw_control_step()    the feedback-control task (every 2 ms): wheel speeds and gyro in, four
  *                         duty ratios out, by Eqs. 1-14 of the seed (docs/firmware.md);
  *   fail-safe             inside kfw_control_step(): no valid command for failsafe_ticks
- *                         control periods (100 ms) stops the robot and clears the integrators.
+ *                         control periods (100 ms) stops the robot and clears the integrators;
+ *   kfw_kicker_step()     the kicker, after each control step: the capacitor charges, and an
+ *                         armed kick fires when the ball sensor sees the ball and it is charged.
  *
  * Time is counted in control periods ("ticks", 2 ms). Tick counters may wrap around (uint32_t,
  * after 99 days at 500 Hz); all comparisons use unsigned differences.
@@ -189,7 +191,8 @@ void kfw_robot_reset(kfw_robot *robot);
 /*
  * Take a velocity command (the radio's, in SI units) at tick `tick`. Valid when all three
  * numbers are finite and the speed is not negative; then it is scaled down as a whole to what the
- * motors and the gyro allow (direction and curvature kept) and stored. Returns 1 if taken, 0 if
+ * motors and the gyro allow, and again until the curve's steady wheel forces fit
+ * curve_traction_fraction of the traction (direction and curvature kept), and stored. Returns 1 if taken, 0 if
  * invalid (ignored: the previous command stays and the fail-safe clock keeps running).
  */
 int kfw_set_command(const kfw_law *law, kfw_robot *robot, float speed_mps, float direction_rad,
