@@ -160,8 +160,9 @@ def resolve_team(team: str | Path) -> TeamSpec:
             data = tomllib.load(handle)
     except tomllib.TOMLDecodeError as error:
         raise TeamError(f"{manifest}: not valid TOML: {error}") from None
+    # provenance: where a composed team's files came from (``kickoff compose``); not read here
     known = {"name", "goalkeeper", "strength", "roles", "tasks", "description", "game",
-             "role_table"}
+             "role_table", "provenance"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise TeamError(f"{manifest}: unknown keys {unknown}; the keys are {sorted(known)}")

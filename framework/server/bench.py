@@ -6,12 +6,18 @@
    a regular camera clock (the simulator's, on which the tracker's converged filters take their
    steady-state path, see ``framework/tracking/kalman.py``) and with capture times jittered by
    up to ``JITTER_S`` (a real camera's, on which every frame takes filterpy's full path).
-2. Fuzz: N malformed and mutated datagrams through the core's receive paths; reports the rate
-   and that nothing raised.
+2. Core fuzz (``--core-fuzz N``): N malformed and mutated datagrams through the core's receive
+   paths, no sockets; reports the rate and that nothing raised.
 3. Real time: the real-time server in this process, and a separate load process sending 60 Hz
    two-camera vision and running 10 version-1 clients that answer every ``see``. Reports missed
    60 Hz cycles, the latency from a vision datagram's arrival to the last ``see`` sent, and what
    the clients received.
+4. Flood (``--fuzz N``, off by default): the real-time server in this process with every port
+   flooded by N datagrams from another process (framework/server/fuzzload.py) while two more
+   processes burn both CPUs and a legitimate client plays blue 1. Reports, per run and the
+   median of ``--fuzz-runs`` runs: radio packets a second (60 when the cycle is kept), the
+   client's ``see`` a second (60), its sessions lost, radio packets that told its robot
+   something it never sent, uncaught exceptions, and the server's memory growth.
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ import gc
 import json
 import logging
 import random
+import signal
 import statistics
 import subprocess
 import sys
@@ -302,10 +309,30 @@ def run_server_bench(args) -> int:
                   f"{core[part]['p99_us']:8.1f} us")
         print(f"  tracker: {core['steady_updates']} of {core['measurements_used']} measurements "
               f"on the steady-state path")
-    if args.fuzz:
-        print(f"fuzz: {args.fuzz} malformed datagrams ...", flush=True)
-        results["fuzz"] = fuzz = bench_fuzz(args.fuzz)
+    if args.core_fuzz:
+        print(f"core fuzz: {args.core_fuzz} malformed datagrams ...", flush=True)
+        results["core_fuzz"] = fuzz = bench_fuzz(args.core_fuzz)
         print(f"  {fuzz['per_second']} datagrams/s, none raised; rejected: {fuzz['rejected']}")
+    if args.fuzz:
+        print(f"flood: {args.fuzz} datagrams at every port, {args.fuzz_runs} runs, 2 CPU "
+              f"burners, a legitimate client playing ...", flush=True)
+        results["flood"] = flood = bench_flood(args.fuzz, args.fuzz_runs, 2, args.nice,
+                                               args.rt_priority, args.lock_memory)
+        for index, run in enumerate(flood["runs"]):
+            print(f"  run {index + 1}: {run['datagrams']} datagrams in {run['flood_seconds']} s "
+                  f"({run['flood_per_second']}/s): radio {run['radio_per_second']}/s, see "
+                  f"{run['see_per_second']}/s, sessions lost {run['sessions_lost']}, foreign "
+                  f"commands {run['foreign_commands']}, uncaught exceptions "
+                  f"{run['uncaught_exceptions']}, RSS growth {run['rss_growth_mb']} MB; server "
+                  f"CPU {run['server_cpu_share']:.0%}, cycles missed {run['missed_cycles']} of "
+                  f"{run['cycles']}")
+        median = flood["median"]
+        print(f"  median: radio packets {median['radio_per_second']}/s (target >= 57), the "
+              f"client's see {median['see_per_second']}/s (60), sessions lost "
+              f"{median['sessions_lost']} (0), commands its client never sent "
+              f"{median['foreign_commands']} (0), uncaught exceptions "
+              f"{median['uncaught_exceptions']} (0), RSS growth {median.get('rss_growth_mb')} MB")
+        print(f"  machine load average at the end: {flood['load_average']} (1, 5, 15 min)")
     if args.realtime > 0:
         print(f"real time: {args.realtime:g} s with 10 client processes' worth of load ...",
               flush=True)
@@ -334,3 +361,124 @@ def run_server_bench(args) -> int:
         with open(args.json, "w") as handle:
             json.dump(results, handle, indent=2)
     return 0
+
+
+def _rss_bytes() -> int | None:
+    """This process's resident memory (Linux ``/proc/self/statm``), or None."""
+    import os
+    try:
+        with open("/proc/self/statm", encoding="ascii") as handle:
+            return int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):
+        return None
+
+
+def _rate(times: list[float], start: float, end: float) -> float:
+    inside = sum(1 for t in times if start <= t <= end)
+    return inside / (end - start) if end > start else 0.0
+
+
+async def _flood_run(count: int, seed: int, burners: int, priority: tuple) -> dict:
+    """One run of the flood: the real-time server here; the player, the fuzzer and the
+    burners in processes of their own (framework/server/fuzzload.py)."""
+    from framework.radio.transport import UdpSink
+
+    core = ServerCore(ServerConfig(), start_time=time.monotonic())
+    loopback = parse_udp_url("udp://127.0.0.1:0")
+    server = RealtimeServer(core, ("127.0.0.1", 0), vision=loopback,
+                            referees=[(loopback, False), (loopback, True)])
+    assert server.vision_sock is not None  # a vision URL was given
+    vision_port = server.vision_sock.getsockname()[1]
+    referee_ports = [sock.getsockname()[1] for sock, _ in server.referee_socks]
+    load = [sys.executable, "-m", "framework.server.fuzzload"]
+    burning = [await asyncio.create_subprocess_exec(*load, "burn") for _ in range(burners)]
+    player = await asyncio.create_subprocess_exec(
+        *load, "player", "--server-port", str(server.client_port), "--vision-port",
+        str(vision_port), stdout=subprocess.PIPE)
+    assert player.stdout is not None
+    radio_port = int((await player.stdout.readline()).decode())
+    # Only this process (the server), after the load was started, as in the real-time run.
+    from framework.process import claim_the_machine
+    if not claim_the_machine("kickoff bench server", *priority):
+        raise SystemExit(2)
+    for team in Team:
+        server.radio[team] = UdpSink("127.0.0.1", radio_port)
+    uncaught: list[str] = []
+    loop = asyncio.get_running_loop()
+    loop.set_exception_handler(lambda _loop, context: uncaught.append(str(context)[:300]))
+    serving = asyncio.ensure_future(server.run(None))
+    await asyncio.sleep(2.0)  # the player connects, the filters settle, the heap warms up
+    rss_before = _rss_bytes()
+    cpu_before = time.process_time()
+    fuzzer = await asyncio.create_subprocess_exec(
+        *load, "fuzz", "--count", str(count), "--client-port", str(server.client_port),
+        "--vision-port", str(vision_port), "--seed", str(seed),
+        *[arg for port in referee_ports for arg in ("--referee-port", str(port))],
+        stdout=subprocess.PIPE)
+    fuzz_out, _ = await fuzzer.communicate()
+    fuzzed = json.loads(fuzz_out.decode().strip().splitlines()[-1])
+    rss_after = _rss_bytes()
+    cpu_s = time.process_time() - cpu_before
+    await asyncio.sleep(0.5)
+    player.send_signal(signal.SIGTERM)
+    played_out, _ = await player.communicate()
+    played = json.loads(played_out.decode().strip().splitlines()[-1])
+    serving.cancel()
+    try:
+        await serving
+    except asyncio.CancelledError:
+        pass
+    for process in burning:
+        process.kill()
+        await process.wait()
+    server.close()
+    stats = server.stats
+    start, end = fuzzed["started_at"], fuzzed["ended_at"]
+    legit = [e for e in core.sessions.events if e.name == "player"]
+    internal = sum(value for key, value in core.counters.items() if key.endswith(".internal"))
+    return {
+        "datagrams": fuzzed["sent"], "flood_seconds": fuzzed["seconds"],
+        "flood_per_second": round(fuzzed["sent"] / max(fuzzed["seconds"], 1e-9)),
+        "radio_per_second": round(_rate(played["radio_at"], start, end), 1),
+        "see_per_second": round(_rate(played["see_at"], start, end), 1),
+        "sessions_lost": sum(1 for e in legit if e.kind == "lost"),
+        "player_events": [e.kind for e in legit],
+        "foreign_commands": len(played["foreign_at"]),
+        "uncaught_exceptions": len(uncaught) + internal,
+        "uncaught_examples": uncaught[:3],
+        "rss_growth_mb": (round((rss_after - rss_before) / 2**20, 1)
+                          if rss_before is not None and rss_after is not None else None),
+        "server_cpu_share": round(cpu_s / max(fuzzed["seconds"], 1e-9), 2),
+        "cycles": stats.cycles, "missed_cycles": stats.missed_cycles,
+        "cycle_lateness": _summary_us(stats.lateness_s) if stats.lateness_s else None,
+        "radio_packets_sent": core.counters["radio.packets"],
+        "rejected": {key: value for key, value in sorted(core.counters.items())
+                     if "rejected" in key or key.startswith("socket.")},
+    }
+
+
+FLOOD_FIGURES = ("radio_per_second", "see_per_second", "sessions_lost", "foreign_commands",
+                 "uncaught_exceptions", "rss_growth_mb", "flood_per_second")
+
+
+def bench_flood(count: int, runs: int = 3, burners: int = 2, nice: int = 0,
+                rt_priority: int | None = None, lock_memory: bool = False) -> dict:
+    """``--fuzz N``: ``runs`` runs of N flooding datagrams while ``burners`` processes keep the
+    CPUs busy and a legitimate client plays; the median of each figure over the runs. The
+    priority options apply to the server (this process) as in the real-time run."""
+    logging.getLogger("kickoff.server").setLevel(logging.ERROR)
+    priority = (nice, rt_priority, lock_memory)
+    results = [asyncio.run(_flood_run(count, seed, burners, priority)) for seed in range(runs)]
+    medians = {name: statistics.median(r[name] for r in results if r[name] is not None)
+               for name in FLOOD_FIGURES if any(r[name] is not None for r in results)}
+    return {"runs": results, "median": medians, "count": count, "burners": burners,
+            "nice": nice, "rt_priority": rt_priority, "lock_memory": lock_memory,
+            "load_average": _load_average()}
+
+
+def _load_average() -> list[float] | None:
+    try:
+        with open("/proc/loadavg", encoding="ascii") as handle:
+            return [float(value) for value in handle.read().split()[:3]]
+    except (OSError, ValueError):
+        return None

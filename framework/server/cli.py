@@ -111,8 +111,15 @@ def register(commands, bench_targets) -> None:
     bench_server.add_argument("--realtime", type=float, default=20.0, metavar="S",
                               help="seconds of the real-time run with 10 client processes "
                                    "(default 20; the target is stated for 600)")
-    bench_server.add_argument("--fuzz", type=int, default=100_000, metavar="N",
-                              help="malformed datagrams to fire at the core (default 100000)")
+    bench_server.add_argument("--core-fuzz", type=int, default=100_000, metavar="N",
+                              help="malformed datagrams to fire at the core, no sockets "
+                                   "(default 100000)")
+    bench_server.add_argument("--fuzz", type=int, default=0, metavar="N",
+                              help="flood every port of the real-time server with N datagrams "
+                                   "while two processes burn both CPUs and a client plays "
+                                   "(default 0: off; the issue's figure is for 1000000)")
+    bench_server.add_argument("--fuzz-runs", type=int, default=3, metavar="R",
+                              help="runs of the flood; the median is reported (default 3)")
     add_priority_options(bench_server, "the real-time server (not its load)")
     bench_server.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     add_logging_options(bench_server, default="WARNING")

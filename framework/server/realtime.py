@@ -48,24 +48,31 @@ lost on the air; the robots' own fail-safe stops them 100 ms later anyway."""
 class ReadLimits:
     """How much reading the 60 Hz cycle allows. Times in seconds of the server's clock.
 
+    The budgets add up to about 7 ms of the 16.7 ms cycle when every source floods at once
+    (the frame itself, merge, filter and ``see``, takes 1-2 ms more), so that the server keeps
+    its cycle with half a CPU, as it gets when other processes keep the machine busy.
+
     Attributes:
         client_s: work per cycle on the shared client socket (``init`` requests, clients
-            without a session, and everything else arriving there). 3 ms of the 16.7 ms cycle.
+            without a session, and everything else arriving there): 2 ms.
+        session_s: work per cycle on each client's own socket: 0.3 ms, where a ``com`` takes
+            about 0.05 ms.
         session_datagrams: datagrams per cycle from one client's own socket; a client sends one
             ``com`` a frame and now and then a ``say`` or a ``draw``.
         vision_s: work per cycle on the vision socket (two cameras send 2 packets a cycle, eight
-            cameras at 75 Hz 10).
-        referee_s: work per cycle on each referee socket (a few packets a second).
+            cameras at 75 Hz 10; a packet takes about 0.1 ms): 1.5 ms.
+        referee_s: work per cycle on each referee socket (a few packets a second): 0.3 ms.
         batch: datagrams read in one go before the event loop may run something else.
         client_rate_hz: datagrams per second one client address may send (a client sends about
             60-180); more are dropped unread, counted as ``client.rejected.rate-limit``.
         client_burst: datagrams above the rate an address may send at once.
     """
 
-    client_s: float = 0.003
+    client_s: float = 0.002
+    session_s: float = 0.0003
     session_datagrams: int = 30
-    vision_s: float = 0.002
-    referee_s: float = 0.0005
+    vision_s: float = 0.0015
+    referee_s: float = 0.0003
     batch: int = 64
     client_rate_hz: float = 300.0
     client_burst: float = 60.0
@@ -182,24 +189,25 @@ class RealtimeServer:
 
     def _read(self, sock: socket.socket, budget_s: float | None, callback, *args):
         """Datagrams waiting on ``sock``: at most a batch, and none once the socket has used
-        ``budget_s`` of this cycle (then it is not read again until the next cycle)."""
+        ``budget_s`` of this cycle (then it is not read again until the next cycle). The time
+        counted is the caller's handling of each datagram as well as the reading."""
         clock = self.clock
-        started = clock()
-        try:
-            for _ in range(self.limits.batch):
-                try:
-                    yield sock.recvfrom(MAX_DATAGRAM_BYTES)
-                except (BlockingIOError, InterruptedError):
-                    return
-                except OSError:
-                    self.core.counters["socket.receive-errors"] += 1
-                    return
-        finally:
-            if budget_s is not None:
-                used = self._work_s.get(sock, 0.0) + clock() - started
-                self._work_s[sock] = used
-                if used >= budget_s:
-                    self._pause(sock, callback, *args)
+        used = self._work_s.get(sock, 0.0)
+        for _ in range(self.limits.batch):
+            started = clock()
+            try:
+                datagram = sock.recvfrom(MAX_DATAGRAM_BYTES)
+            except (BlockingIOError, InterruptedError):
+                break
+            except OSError:
+                self.core.counters["socket.receive-errors"] += 1
+                break
+            yield datagram
+            used += clock() - started
+            if budget_s is not None and used >= budget_s:
+                self._pause(sock, callback, *args)
+                break
+        self._work_s[sock] = used
 
     def _pause(self, sock: socket.socket, callback, *args) -> None:
         if sock not in self._paused and self._loop is not None:
@@ -235,7 +243,8 @@ class RealtimeServer:
     def _on_session_readable(self, sock: socket.socket, address: Address) -> None:
         core, clock, rate = self.core, self.clock, self._rate
         limit = self.limits.session_datagrams
-        for data, source in self._read(sock, None, self._on_session_readable, sock, address):
+        for data, source in self._read(sock, self.limits.session_s, self._on_session_readable,
+                                       sock, address):
             count = self._reads[sock] = self._reads.get(sock, 0) + 1
             now = clock()
             if source != address or not rate.allow(address, now):

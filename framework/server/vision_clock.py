@@ -48,13 +48,14 @@ class VisionClockConfig:
         resync_frames: consistent frames in a row after which a camera whose clock jumped is
             followed to its new clock. 10 frames: 1/6 s at 60 Hz.
         max_cameras: cameras (source and id) tracked at once; frames of further cameras are
-            dropped until one has been silent for ``forget_after_s``.
+            dropped until one has been silent for ``forget_after_s``. 8: SSL-Vision runs at
+            most 8 cameras, and every camera costs the merge and the filter work per frame.
         forget_after_s: a camera silent this long is forgotten.
     """
 
     max_jump_s: float = 0.25
     resync_frames: int = 10
-    max_cameras: int = 32
+    max_cameras: int = 8
     forget_after_s: float = 10.0
 
     def __post_init__(self) -> None:

@@ -131,9 +131,9 @@ def test_an_address_over_the_rate_limit_is_dropped_unread_and_counted():
 
 
 def test_a_flood_on_the_port_cannot_crowd_out_a_client_that_has_a_robot():
-    # The shared socket may be read for only one batch a cycle (about 3,800 datagrams a second),
-    # so a flood of tens of thousands a second keeps its kernel queue full and drops most of
-    # what arrives there. The client with a session is read from its own socket.
+    # The shared socket may be read for only one datagram a cycle (60 a second), so a flood of
+    # tens of thousands a second keeps its kernel queue full and drops nearly all that arrives
+    # there. The client with a session is read from its own socket.
     limits = ReadLimits(client_s=0.0)
     served = Served(4.0, limits=limits)
 
@@ -158,7 +158,7 @@ def test_a_flood_on_the_port_cannot_crowd_out_a_client_that_has_a_robot():
     # the client kept its robot to the end: the flood's inits were all refused
     assert [e.kind for e in core.sessions.events if e.name == "legit"] == ["connected"]
     assert core.sessions.owner(Team.BLUE, 1).name == "legit"
-    assert core.counters["client.rejected.robot-taken"] > 1000
+    assert core.counters["client.rejected.robot-taken"] > 10  # some of it was read, refused
     # every radio packet the server sent carried the client's command or STOP, never the
     # flood's 3000 mm/s with the kicker armed
     packets = served.radio.receive_datagrams()
