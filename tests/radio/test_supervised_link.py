@@ -274,3 +274,32 @@ def test_the_stop_log_counts_radio_packets_sent_and_dropped_apart(tmp_path):
     assert sent + dropped == built // 2 + 3     # blue's half of the built, and three STOPs
     assert stderr.count("radio blue: the modem at") == 1, stderr
 
+
+
+def test_a_packet_that_would_wait_more_than_a_cycle_is_dropped_by_the_line_account():
+    """The sink's own account of the line, on a clock the test drives: at 38400 baud a packet
+    takes 32 x 10 / 38400 = 8.33 ms, so packets handed over at once queue up on the line; the
+    one that would start more than a cycle (16.7 ms) late is dropped instead."""
+    master, slave = os.openpty()
+    os.set_blocking(master, False)
+    now = [100.0]
+    try:
+        with SerialSink(os.ttyname(slave), clock=lambda: now[0]) as sink:
+            for k in range(3):           # waits 0, 8.3 and 16.0 ms: all start within a cycle
+                sink.send(numbered_packet(k))
+                now[0] += 0.00025
+            sink.send(numbered_packet(3))  # would wait 24.2 ms: dropped, not queued
+            assert (sink.sent, sink.dropped) == (3, 1)
+            assert sink.status()["state"] == "behind"
+            assert "not taking data at 38400 baud" in sink.status()["problem"]
+            now[0] += 0.030              # the line has sent everything: the next one goes out
+            time.sleep(0.03)             # (and so has the pseudo-terminal, in real time)
+            sink.send(numbered_packet(4))
+            assert (sink.sent, sink.dropped) == (4, 1)
+            assert sink.status()["state"] == "ok"
+        received = read_all(master)
+        assert [packet_index(received[k:k + 32]) for k in range(0, len(received), 32)] == [
+            0, 1, 2, 4]
+    finally:
+        os.close(master)
+        os.close(slave)
