@@ -107,8 +107,8 @@ async def run_demo(duration_s: float = 6.0, out=print) -> dict:
     loop = asyncio.get_running_loop()
     start = time.monotonic()
     for client in clients:
-        # Stop answering a little before the end, so the last radio packets carry the last coms.
-        client.stop_at_s = duration_s - 0.2
+        # They answer until the server stops: a client silent for 5 frames would have its robot
+        # commanded STOP, and the table below would not show what its last com asked for.
         def readable(c: DemoClient = client) -> None:
             c.on_readable(address, time.monotonic() - start)
 
