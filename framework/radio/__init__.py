@@ -40,6 +40,7 @@ from framework.radio.packet import (
     robot_number,
 )
 from framework.radio.transport import (
+    LINE_LOAD_LIMIT,
     PACKET_AIR_TIME_S,
     RADIO_BAUDRATE,
     NoisyChannel,
@@ -47,9 +48,12 @@ from framework.radio.transport import (
     RadioSink,
     SerialRadioReceiver,
     SerialSink,
+    SinkUrl,
     UdpRadioReceiver,
     UdpSink,
+    check_radio_plan,
     open_sink,
+    parse_sink_url,
 )
 
 __all__ = [
@@ -57,6 +61,7 @@ __all__ = [
     "DRIBBLE_MODE_MAX",
     "HEADER_SIZE",
     "KICK_MODE_MAX",
+    "LINE_LOAD_LIMIT",
     "KICK_POWER_MAX",
     "MAX_ROBOT_NUMBER",
     "OMEGA_LSB_RADPS",
@@ -83,6 +88,7 @@ __all__ = [
     "RadioSink",
     "SerialRadioReceiver",
     "SerialSink",
+    "SinkUrl",
     "SlotFields",
     "SlotResult",
     "UdpRadioReceiver",
@@ -93,7 +99,9 @@ __all__ = [
     "encode_packet",
     "encode_slot",
     "header_byte",
+    "check_radio_plan",
     "open_sink",
+    "parse_sink_url",
     "page_and_slot",
     "quantize",
     "robot_number",
