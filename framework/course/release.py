@@ -34,7 +34,10 @@ PACKAGES = ("framework", "sim", "firmware", "exercises", "baseline")
 TOOLS = ("setup.py", "tools/system-packages.sh")
 
 LEFT_OUT = ("framework/course/authoring.py", "framework/course/exercises.py",
-            "framework/course/release.py", "framework/course/release_files")
+            "framework/course/release.py", "framework/course/release_files",
+            "framework/course/league.py", "framework/course/league_cli.py",
+            "framework/course/league_page.py", "framework/course/league_bench.py",
+            "framework/course/compose.py")
 """The course team's tools inside the shipped packages."""
 
 DOCS = ("start.md", "api.md", "first-role.md", "client.md", "protocol.md", "simulator.md",
