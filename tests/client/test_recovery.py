@@ -75,8 +75,10 @@ def test_a_client_paused_longer_than_the_timeout_gets_its_robot_back():
             time.sleep(1.5)               # longer than the server's 1.0 s timeout
             assert server.core.sessions.owner(Team.BLUE, 2) is None   # dropped
             client.send_signal(signal.SIGCONT)
+            resumed = time.monotonic()
             again = server.wait_until(lambda: server.playing(2), 10,
                                       "the paused client did not get its robot back")
+            print(f"SIGCONT -> robot played again {time.monotonic() - resumed:.2f} s")
             assert again.session_id != first.session_id
             assert again.address == first.address      # the same program, init again
             time.sleep(0.5)
@@ -114,11 +116,13 @@ def test_kickoff_team_restarts_a_killed_client_and_counts_it():
             before = server.playing(2)
             victim = _children(team.pid)[2]
             os.kill(victim, signal.SIGKILL)
+            killed = time.monotonic()
             # Its session ends after the server's 1 s timeout (the restarted client, on a new
             # port, is refused until then); then the new client takes robot 2.
             again = server.wait_until(
                 lambda: (s := server.playing(2)) is not None and s.address != before.address
                 and s, 60, "robot 2 was not played again")
+            print(f"kill -> robot played by the restarted client {time.monotonic() - killed:.2f} s")
             assert server.playing(1) is not None        # the other robot was left alone
             assert _children(team.pid)[2] != victim
             assert again.session_id != before.session_id
