@@ -18,7 +18,7 @@ import pytest
 from firmware import motor
 from framework.world.robot import robot_by_name
 from sim.control import ControlLaw, kinematics_matrix, least_squares_matrix
-from sim.control_figures import curve_table, step_response_table
+from sim.control_figures import curve_map, curve_table, step_response_table
 from tests.paths import DOCS
 
 DOC = DOCS / "control.md"
@@ -50,6 +50,20 @@ def test_step_response_table_is_what_sim_control_prints():
 
 def test_curve_table_is_what_the_curve_bench_prints():
     assert table_after("curve table") == curve_table()
+
+
+def test_curve_map_holds_what_the_page_says_of_it():
+    """The figure is on the page and its data keeps the direction within 1.6 deg everywhere,
+    reaching every curve below 80 % of the sideways grip (V Omega < 3.44 m/s^2) within 3 % (the
+    friction compensation takes its share of the 80 %: 2.25 m/s with 1.5 rad/s reaches 98 %)."""
+    assert "(img/control_curve_map.png)" in TEXT
+    assert (DOCS / "img" / "control_curve_map.png").stat().st_size > 10_000
+    data = curve_map()
+    assert data.lag_deg.max() < 1.6
+    ratio = data.achieved_mps / data.speed_mps[:, np.newaxis]
+    within = data.speed_mps[:, np.newaxis] * data.omega_radps[np.newaxis, :] < 0.8 * 4.3
+    assert np.all(ratio[within] > 0.97)
+    assert np.all(np.abs(data.curvature_ratio - 1.0) < 0.01)
 
 
 def test_gain_sweep_table_is_what_its_code_block_prints():
