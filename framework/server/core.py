@@ -505,17 +505,18 @@ class ServerCore:
 
     def _note_silence(self, now: float) -> None:
         """Count and log (once per silence) each client whose robot gets STOP for silence."""
+        silenced = set()
         for session in self.sessions:
-            silent = now - session.last_heard > self.config.silent_stop_s
-            if silent and session.session_id not in self._silenced:
-                self._silenced.add(session.session_id)
+            if now - session.last_heard <= self.config.silent_stop_s:
+                continue
+            silenced.add(session.session_id)
+            if session.session_id not in self._silenced:
                 self.counters["client.silent-stops"] += 1
                 log.warning("client %s silent for %.0f ms: its robot is commanded STOP until it "
                             "speaks again (its session ends after %g s of silence)",
                             session.label, (now - session.last_heard) * 1000,
                             self.config.client_timeout_s, extra={"event": "silent"})
-            elif not silent:
-                self._silenced.discard(session.session_id)
+        self._silenced = silenced  # only sessions that still exist: bounded by the robots
 
     def radio_packets(self, now: float) -> list[RadioOut]:
         """One packet per team (and per page of five robots) with every robot's command."""

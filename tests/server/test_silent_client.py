@@ -57,6 +57,8 @@ def test_a_silent_clients_robot_gets_stop_within_six_frames_and_keeps_its_sessio
     # ... so the client resumes as soon as it speaks again
     core.on_datagram(A, b"(com (1000 0 0))", 0.99)
     assert abs(_slot(core.radio_packets(0.99), 3).speed_mps - 1.0) < 0.02
+    assert _slot(core.radio_packets(1.2), 3).speed_mps == 0.0   # silent again: STOP again
+    assert core.counters["client.silent-stops"] == 2            # each silence counted once
     core.on_frame(2.0)                          # a second of silence ends the session
     assert core.sessions.owner(Team.BLUE, 3) is None
 
