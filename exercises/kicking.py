@@ -171,7 +171,6 @@ def solve_reflective_kick(phi_rad: float, speed_mps: float,
     theta = phi / 2.0 if initial_theta_rad is None else initial_theta_rad
     theta = min(max(theta, -limit), limit)
     # YOUR CODE HERE
-    pass
     return ReflectiveKickSolution(theta, False, p.max_iterations,
                                   eq15_residual(theta, phi, speed_mps, p),
                                   f"Newton did not converge in {p.max_iterations} steps")

@@ -258,7 +258,6 @@ class BallGetterRole(_FieldRole):
 
     def play(self, world: World) -> Command:
         # YOUR CODE HERE
-        pass
         # The kicker of our free kick may become BG when an opponent comes near; it has no
         # memory of the kick (that lives in the AT1 object), so: hands off for a moment.
         if just_after_our_free_kick(world) and not someone_else_at_ball(world, self.number):

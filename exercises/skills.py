@@ -244,12 +244,19 @@ def robot_obstacles(world: World, number: int):
 
 
 def turn_towards(world: World, number: int, face_rad: float | None) -> float:
-    """Turn rate (rad/s) that turns robot ``number`` towards ``face_rad`` the short way."""
+    """Turn rate (rad/s) that turns robot ``number`` towards ``face_rad`` the short way.
+
+    The turning exercise's controller (:func:`exercises.turning.face_ball`) does it, aimed at a
+    point 1 m from the robot in the direction ``face_rad``: that point's bearing is
+    ``face_rad``, so every turn of the team (``go_to`` and the roles too) is the exercise's.
+    """
     me = world.our_robot(number)
     if me is None or face_rad is None:
         return 0.0
-    turn = angle_difference(face_rad, me.heading_rad)
-    return max(-MAX_TURN_RADPS, min(MAX_TURN_RADPS, TURN_GAIN_PER_S * turn))
+    x, y = me.position.x, me.position.y
+    aim = (x + math.cos(face_rad), y + math.sin(face_rad))
+    return turning.face_ball((x, y), me.heading_rad, aim, gain_per_s=TURN_GAIN_PER_S,
+                             max_rate_radps=MAX_TURN_RADPS)
 
 
 def go_to(world: World, number: int, params: GoTo) -> Command:

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The system packages Kickoff needs, in one place for the Makefile and .ci/run (Debian names).
+# The system packages Kickoff needs, in one place for the Makefile and CI (Debian names).
 #
 #   tools/system-packages.sh [test|demo]     (default: test)
 #
@@ -41,7 +41,7 @@ newlib_present() {
   [ "${libc#/}" != "$libc" ] && [ -e "$libc" ]
 }
 
-chromium_present() {  # as tests/gui/conftest.py finds it
+chromium_present() {  # as the GUI tests find it (KICKOFF_CHROMIUM, then PATH)
   if [ -n "${KICKOFF_CHROMIUM:-}" ]; then
     [ -x "$KICKOFF_CHROMIUM" ] || have "$KICKOFF_CHROMIUM"
     return

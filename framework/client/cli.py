@@ -186,6 +186,11 @@ def _entry_problem(spec, kind: str, entry_id: str, target: str, registry) -> tup
             fix = (f"correct the module in team.toml, or create {where}"
                    if module_name.startswith(".") else
                    "name a module of the team ('.module:Class') or an installed package")
+        elif isinstance(cause, SyntaxError) and cause.filename:
+            # the file Python could not read, which may be another module the target imports
+            column = f", column {cause.offset}" if cause.offset else ""
+            fix = (f"fix the syntax error in {cause.filename} at line {cause.lineno}{column}; "
+                   f"python -m py_compile {cause.filename} shows it too")
         elif cause is not None:
             import traceback
             frames = traceback.extract_tb(cause.__traceback__)

@@ -1,6 +1,6 @@
 """Generate ``exercises/`` from ``solutions/`` by stripping the marked solution regions.
 
-Only ``solutions/`` is edited by hand (``/work/shared/STYLE.md``, "Exercises from solutions").
+Only ``solutions/`` is edited by hand (the project's style guide, "Exercises from solutions").
 A solution region is the code between two comment lines::
 
     # BEGIN SOLUTION
@@ -18,7 +18,7 @@ match). The default is chosen in this order:
 1. ``# DEFAULT: <statement>`` lines written directly after ``# BEGIN SOLUTION`` (one statement
    per line, e.g. ``# DEFAULT: return RobotCommand()``). They are copied as code.
 2. If the region does not end its function (code after the region still runs and returns), the
-   default is ``pass``.
+   default is nothing when the region's block has other statements, else ``pass``.
 3. Otherwise the default is ``return <value>``, where the value is derived from the function's
    return annotation: ``float`` -> ``0.0``, ``int`` -> ``0``, ``bool`` -> ``False``, ``str`` ->
    ``""``, ``X | None`` -> ``None``, ``tuple[A, B]`` -> ``(a, b)``, ``tuple[A, ...]``/``list``/
@@ -265,6 +265,21 @@ def unbound_after(function: ast.FunctionDef | ast.AsyncFunctionDef, region: Regi
     return sorted((inside & read_after) - outside)
 
 
+def _shares_its_block(tree: ast.Module, region: Region) -> bool:
+    """True if the statements of ``region`` sit in a block that has statements outside it too
+    (so that the block stays valid Python without them, and a ``pass`` would only be noise)."""
+    def inside(statement: ast.stmt) -> bool:
+        return region.begin < statement.lineno and (statement.end_lineno or 0) < region.end
+
+    for node in ast.walk(tree):
+        for name in ("body", "orelse", "finalbody"):
+            block = getattr(node, name, None)
+            if isinstance(block, list) and block and isinstance(block[0], ast.stmt):
+                if any(inside(s) for s in block):
+                    return not all(inside(s) for s in block)
+    return False
+
+
 def _stub_lines(region: Region, tree: ast.Module, defaults: _Defaults, path: Path | str,
                 lines: list[str], warnings: list[str]) -> list[str]:
     indent = region.indent
@@ -281,6 +296,8 @@ def _stub_lines(region: Region, tree: ast.Module, defaults: _Defaults, path: Pat
                             f"which only the region sets: the stub will fail with NameError; add "
                             f"'# DEFAULT: {missing[0]} = ...' lines after BEGIN SOLUTION")
             return [indent + f"{YOUR_CODE_HERE}: set {names}", indent + "pass"]
+        if _shares_its_block(tree, region):
+            return [indent + YOUR_CODE_HERE]  # the block has other code: nothing to hold it
         return [indent + YOUR_CODE_HERE, indent + "pass"]
     if function.returns is None:
         raise ExerciseError(path, region.begin,

@@ -82,7 +82,7 @@ def run_check(args: argparse.Namespace) -> int:
     from framework.grading.checks import EXERCISES, run_checks
     from framework.grading.exports import animate, draw
     from framework.grading.runner import StudentSession
-    from framework.grading.sandbox import bwrap_path
+    from framework.grading.sandbox import INSIDE_WORK, bwrap_path
 
     names = [args.exercise] if args.exercise else sorted(EXERCISES)
     if not args.dir.is_dir():
@@ -100,6 +100,11 @@ def run_check(args: argparse.Namespace) -> int:
                 results = run_checks(session, exercise, exercise.checks(include_hidden=False), 0)
             finally:
                 session.close()
+            # The sandbox shows the student's files at /submission/exercises/...: name them
+            # where the student has them.
+            inside = f"{INSIDE_WORK}/exercises/"
+            for result in results:
+                result.reason = result.reason.replace(inside, f"{args.dir.resolve()}/")
             total = sum(r.points for r in results)
             print(f"{name}: {total:g} of {sum(r.max_points for r in results):g} points")
             if results and all(r.label == NOT_ATTEMPTED for r in results):

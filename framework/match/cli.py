@@ -99,9 +99,11 @@ def summary(result) -> str:
                      .splitlines()[-8:])
     faults = doc.get("faults", {})
     with_faults = {name: counts for name, counts in faults.items() if counts}
+    logs = Path(result.out_dir) / "clients" if result.out_dir is not None else None
     for name, counts in with_faults.items():
         lines.append(f"role faults of {name}: " + ", ".join(
-            f"{key} {value}" for key, value in sorted(counts.items())))
+            f"{key} {value}" for key, value in sorted(counts.items()))
+            + (f" (which code, and its error: {logs / (name + '.log')})" if logs else ""))
     if faults and not with_faults:
         lines.append(f"no role errors ({len(faults)} clients reported)")
     for team, play in doc.get("play", {}).items():
@@ -143,7 +145,7 @@ def run_match(args: argparse.Namespace) -> int:
         try:
             view = MatchView(field_by_name(), args.gui_bind, args.view_port, args.view_speed,
                              realtime=args.realtime)
-            print(f"GUI: {view.start()}", flush=True)
+            print(f"GUI: {view.start()} (open it in a web browser)", flush=True)
         except (OSError, ValueError) as error:
             print(f"kickoff match: --view: {error}", file=sys.stderr)
             return 2

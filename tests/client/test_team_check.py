@@ -77,6 +77,19 @@ def test_each_kind_of_problem_is_explained(tmp_path):
     assert '[tasks] go = ".roles:nothing"' in message
 
 
+def test_a_syntax_error_in_a_module_the_roles_import_names_that_file_and_line(tmp_path):
+    # roles.py imports helper.py, whose line 2 does not parse: the fix names helper.py:2, not
+    # roles.py (the module team.toml names) nor roles.py's import line.
+    folder = team(tmp_path, {"GK": ".roles_with_helper:GoodRole"},
+                  files={"helper.py": "x = 1\ny = [1, 2]]\n",
+                         "roles_with_helper.py": "from . import helper\n" + ROLES})
+    message = check_team(resolve_team(folder))
+    assert message is not None
+    assert f"fix the syntax error in {folder / 'helper.py'} at line 2" in message
+    assert f"python -m py_compile {folder / 'helper.py'}" in message
+    assert "fix the error in" not in message
+
+
 def test_kickoff_client_exits_with_status_2_before_connecting(tmp_path):
     folder = team(tmp_path, {"GK": ".roles:Nope"})
     started = time.monotonic()

@@ -72,6 +72,22 @@ def test_region_in_the_middle_of_a_function_becomes_pass():
             return total
     ''')
     assert run_stub(text)["count"](5) == 0
+    assert "    pass" in text  # the loop's body would be empty without it
+
+
+def test_a_region_beside_other_code_of_its_block_gets_no_pass():
+    # The stray "pass" a student met in BallGetterRole.play: code follows in the same block, so
+    # the stub needs nothing where the region was.
+    text = strip('''
+        def count(n: int) -> int:
+            total = n
+            # BEGIN SOLUTION
+            total += 1
+            # END SOLUTION
+            return total
+    ''')
+    assert "pass" not in text
+    assert run_stub(text)["count"](5) == 5
 
 
 def test_defaults_for_aliases_optionals_tuples_and_local_dataclasses():

@@ -143,6 +143,10 @@ def test_role_errors_are_counted_per_robot_in_the_result_and_the_summary(tmp_pat
     text = summary(result)
     assert "role faults of blue-2: " in text and "role faults of yellow-2: " in text
     assert "role faults of blue-1" not in text
+    # where to read which role raised what: the robot's own log, which names it
+    log = tmp_path / "out" / "clients" / "blue-2.log"
+    assert f"(which code, and its error: {log})" in text
+    assert "RaisingRole.tick raised ValueError: this role is broken" in log.read_text()
 
 
 def test_a_match_without_role_faults_says_so(tmp_path):

@@ -157,9 +157,10 @@ def match_against_baseline(color: Team):
         # the same match, to watch: the seed is the check's, so every run plays it again
         blue_name, yellow_name = (("exercises", "baseline") if color is Team.BLUE
                                   else ("baseline", "exercises"))
-        reason += (f"\nwatch this match: kickoff match --blue {blue_name} --yellow {yellow_name} "
-                   f"--seed {seed} --duration {plan.duration_s:g} --robots "
-                   f"{plan.robots_per_team} --view")
+        reason += (f"\nwatch this match (in your course folder): .venv/bin/kickoff match --blue "
+                   f"{blue_name} --yellow {yellow_name} --seed {seed} --duration "
+                   f"{plan.duration_s:g} --robots {plan.robots_per_team} --out "
+                   f"match-check-{color.value} --view")
         if result.late_answers:
             reason += (f"\n{result.late_answers} answer(s) of the match's clients came after the "
                        f"{plan.budget_s:g} s wait of a frame (a slow client, or a busy grading "
