@@ -239,15 +239,15 @@ class StudentSession:
         except StudentFault as fault:
             if fault.label != "timeout":
                 raise
-            if self.wall is not None and cut:
-                self.import_fault = self.wall.fault()
-            else:
-                self.import_fault = StudentFault(
-                    "timeout", f"importing your module took longer than {import_timeout_s:g} s, "
-                               f"so no check could run: the code at the top level of "
-                               f"{self.module.split('.')[-1]}.py (outside every function) runs "
-                               f"when the file is imported. Move long work into a function, "
-                               f"and do not call time.sleep() or input() there")
+            limit = (f"the {import_timeout_s:.1f} s left of the {self.wall.budget_s:g} s of "
+                     f"wall-clock time this exercise allows for all its checks"
+                     if self.wall is not None and cut else f"{import_timeout_s:g} s")
+            self.import_fault = StudentFault(
+                "timeout", f"importing your module took longer than {limit}, so no check "
+                           f"could run: the code at the top level of "
+                           f"{self.module.split('.')[-1]}.py (outside every function) runs when "
+                           f"the file is imported. Move long work into a function, and do not "
+                           f"call time.sleep() or input() there")
             raise self.import_fault from None
         if "fault" in reply:
             self.import_fault = StudentFault(reply["fault"], "importing your module failed: "

@@ -10,8 +10,8 @@ through before, each with a submission of the kicking exercise (``submissions/ho
 * ``ctypes`` ``fork()`` and ``socket()``/``connect()`` -> ``rule violation`` (seccomp), no
   connection arrives;
 * sleeping at import -> ``timeout``, and the reason says it happened at import;
-* two grading runs side by side, a thread-and-fork bomb in one: the honest submission of the
-  other gets its full grade (both use job slot 0, so the same uid);
+* two grading runs side by side, a thread-and-fork bomb in one: the honest team (the reference)
+  of the other wins its match as before (both runs use job slot 0, so the same uid);
 * SIGTERM removes the scratch folder and the cgroups; a killed run's scratch is removed by the
   next run; no bubblewrap or no cgroup: exit 1 and ``infrastructure-errors.txt``, no grade.
 
@@ -80,6 +80,13 @@ def sleeper(folder: Path, seconds: float) -> None:
     (folder / "kicking.py").write_text("\n".join(lines) + "\n")
 
 
+def no_exports(patch: pytest.MonkeyPatch) -> None:
+    """Leave out the exports (the gradebook alone takes 15 s): these tests read grades/*.json."""
+    from framework.grading import exports
+
+    patch.setattr(exports, "write_all", lambda *args, **kwargs: None)
+
+
 def grade(out: Path, student: str) -> dict:
     return json.loads((out / "grades" / f"{student}.json").read_text())
 
@@ -110,7 +117,9 @@ def hostile(tmp_path_factory):
     options = GradeOptions(seed=3, jobs=2, call_timeout_s=1.5, wall_budget_s=WALL_BUDGET_S,
                            limits=Limits(cpu_s=10, memory_bytes=MEMORY_LIMIT))
     started = time.monotonic()
-    summary = grade_all(subs, EXERCISES["kicking"], out, options, show_progress=False)
+    with pytest.MonkeyPatch.context() as patch:
+        no_exports(patch)
+        summary = grade_all(subs, EXERCISES["kicking"], out, options, show_progress=False)
     seconds = time.monotonic() - started
     running.clear()
     sampler.join()
@@ -220,26 +229,32 @@ except OSError as error:
     assert sizes["read-only"] == "30"   # EROFS: the submission's own files stay as handed in
 
 
-BOMB = '''"""A thread bomb, then a ctypes fork bomb; each process and thread holds on a while."""
+BOMB = '''"""Threads until none more can start, from the third call on a ctypes fork bomb too;
+everything it starts sleeps for a minute, and each call waits 1.9 s, so it holds on."""
 import ctypes
 import threading
 import time
 
+CALLS = [0]
+
 
 def eq15_residual(*args):
-    threads = 0
+    CALLS[0] += 1
     try:
-        while threads < 10000:
-            threading.Thread(target=time.sleep, args=(3,), daemon=True).start()
-            threads += 1
+        for _ in range(10000):
+            threading.Thread(target=time.sleep, args=(60,), daemon=True).start()
     except RuntimeError:
         pass
-    libc = ctypes.CDLL(None)
-    for _ in range(10000):
-        if libc.fork() == 0:
-            time.sleep(3)
-            libc._exit(0)
-    time.sleep(0.4)
+    if CALLS[0] >= 3:
+        libc = ctypes.CDLL(None)
+        for _ in range(10000):
+            pid = libc.fork()
+            if pid == 0:
+                time.sleep(60)
+                libc._exit(0)
+            if pid < 0:
+                break
+    time.sleep(1.9)
     return 0.0
 
 
@@ -247,31 +262,60 @@ eq15_residual_derivative = solve_reflective_kick = reflect_ball = eq15_residual
 '''
 
 
+def tasks_of(uid: int) -> int:
+    """Processes and threads of ``uid`` on this machine (what RLIMIT_NPROC counts)."""
+    count = 0
+    for status in Path("/proc").glob("[0-9]*/task/[0-9]*/status"):
+        try:
+            for line in status.read_text().splitlines():
+                if line.startswith("Uid:"):
+                    count += int(line.split()[1]) == uid
+                    break
+        except OSError:
+            pass
+    return count
+
+
 @needs_bwrap
-def test_a_bomb_in_one_run_does_not_change_the_grade_of_another_run(tmp_path):
+def test_a_bomb_in_one_run_does_not_change_the_grade_of_a_team_in_another_run(
+        tmp_path, monkeypatch):
+    # Both runs use job slot 0, so the same uid. Before cgroups, the bomb filled that uid's
+    # RLIMIT_NPROC and the honest team's relays could not start their clients (fork: EAGAIN).
+    from framework.grading.public import team
+    from tests.grading.test_team_grading import reference_team
+
     bad, good = tmp_path / "bad", tmp_path / "good"
     (bad / "bomber").mkdir(parents=True)
     (bad / "bomber" / "kicking.py").write_text(BOMB)
-    (good / "honest").mkdir(parents=True)
-    (good / "honest" / "kicking.py").write_text(solution_as_submission())
-    options = GradeOptions(seed=7, jobs=1, call_timeout_s=0.5, wall_budget_s=12.0,
-                           limits=Limits(cpu_s=10))   # jobs=1: both runs use slot 0, one uid
+    reference_team(good / "honest")
+    # The short match of test_team_grading.py, in which the reference wins as blue (seed 3).
+    monkeypatch.setattr(team, "PLAN", team.MatchPlan(duration_s=4.0, robots_per_team=2,
+                                                     connect_timeout_s=90.0))
+    monkeypatch.setattr(team, "CHECKS", team.CHECKS[:1])
+    no_exports(monkeypatch)
     results: dict[str, dict] = {}
 
-    def run(name: str, folder: Path) -> None:
-        results[name] = grade_all(folder, EXERCISES["kicking"], tmp_path / f"out-{name}",
-                                  options, show_progress=False)
+    def bomb() -> None:
+        options = GradeOptions(seed=7, jobs=1, call_timeout_s=2.5, wall_budget_s=15.0,
+                               include_hidden=False,   # one process: no gap in the bomb
+                               limits=Limits(cpu_s=10))
+        results["bad"] = grade_all(bad, EXERCISES["kicking"], tmp_path / "out-bad", options,
+                                   show_progress=False)
 
-    bomber = threading.Thread(target=run, args=("bad", bad))
+    bomber = threading.Thread(target=bomb)
     bomber.start()
-    time.sleep(1.0)   # the bomb goes off first
-    run("good", good)
+    deadline = time.monotonic() + 30
+    while tasks_of(sandbox.FIRST_SANDBOX_UID) < 50 and time.monotonic() < deadline:
+        time.sleep(0.05)   # the honest run starts once the bomb holds its uid's tasks
+    assert time.monotonic() < deadline, "the bomb never went off"
+    results["good"] = grade_all(good, EXERCISES["team"], tmp_path / "out-good",
+                                GradeOptions(seed=3, jobs=1), show_progress=False)
     bomber.join()
     assert results["good"]["infrastructure"] == {}
     doc = grade(tmp_path / "out-good", "honest")
-    assert (doc["score"], doc["faults"]) == (18, []), reasons(doc)
-    bomb = grade(tmp_path / "out-bad", "bomber")
-    assert bomb["score"] == 0 and "rule violation" in bomb["faults"]
+    assert (doc["score"], doc["faults"]) == (3.0, []), reasons(doc)
+    bomb_doc = grade(tmp_path / "out-bad", "bomber")
+    assert "rule violation" in bomb_doc["faults"], reasons(bomb_doc)
 
 
 def _dead_pid() -> int:
@@ -304,7 +348,8 @@ def test_sigterm_removes_the_scratch_folder_and_the_cgroups(tmp_path):
 
 
 @needs_bwrap
-def test_the_next_run_removes_what_a_killed_run_left(tmp_path):
+def test_the_next_run_removes_what_a_killed_run_left(tmp_path, monkeypatch):
+    no_exports(monkeypatch)
     dead = _dead_pid()
     stale = Path(tempfile.gettempdir()) / f"kickoff-grade-{dead}-abcd"
     (stale / "work").mkdir(parents=True)
@@ -317,14 +362,18 @@ def test_the_next_run_removes_what_a_killed_run_left(tmp_path):
     assert not stale.exists() and not stale_group.exists()
 
 
-def test_no_bubblewrap_is_exit_1_and_an_infrastructure_error_never_a_grade(tmp_path):
+def test_no_bubblewrap_is_exit_1_and_an_infrastructure_error_never_a_grade(tmp_path,
+                                                                           monkeypatch, capsys):
+    from framework.cli import build_parser
+
+    monkeypatch.setattr(sandbox, "bwrap_path", lambda: None)
+    no_exports(monkeypatch)
     (tmp_path / "subs" / "someone").mkdir(parents=True)
     (tmp_path / "subs" / "someone" / "kicking.py").write_text(solution_as_submission())
-    result = subprocess.run([sys.executable, "-m", "framework.cli", "grade",
-                             str(tmp_path / "subs"), "--exercise", "kicking", "--out",
-                             str(tmp_path / "out")], cwd=REPOSITORY, capture_output=True,
-                            text=True, timeout=120, env={**os.environ, "PATH": "/nonexistent"})
-    assert result.returncode == 1, result.stderr
+    args = build_parser().parse_args(["grade", str(tmp_path / "subs"), "--exercise", "kicking",
+                                      "--out", str(tmp_path / "out")])
+    assert args.run(args) == 1
+    assert "NOT GRADED (infrastructure" in capsys.readouterr().err
     errors = (tmp_path / "out" / "infrastructure-errors.txt").read_text()
     assert errors.startswith("someone: bubblewrap (bwrap) is not installed")
     assert not (tmp_path / "out" / "grades" / "someone.json").exists()
@@ -336,6 +385,7 @@ def test_no_cgroup_rights_is_an_infrastructure_error_never_a_grade(tmp_path, mon
         raise cgroups.CgroupUnavailable("permission denied (a test)")
 
     monkeypatch.setattr(cgroups, "create", refuse)
+    no_exports(monkeypatch)
     (tmp_path / "subs" / "someone").mkdir(parents=True)
     (tmp_path / "subs" / "empty").mkdir(parents=True)   # even an untouched stub is not graded
     (tmp_path / "subs" / "someone" / "kicking.py").write_text(solution_as_submission())
@@ -344,4 +394,4 @@ def test_no_cgroup_rights_is_an_infrastructure_error_never_a_grade(tmp_path, mon
     assert sorted(summary["infrastructure"]) == ["empty", "someone"]
     assert "no cgroup" in summary["infrastructure"]["someone"]
     assert list((tmp_path / "out" / "grades").iterdir()) == []
-    assert (tmp_path / "out" / "infrastructure-errors.txt").exists()
+    assert "empty: no cgroup" in (tmp_path / "out" / "infrastructure-errors.txt").read_text()
