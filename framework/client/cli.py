@@ -388,6 +388,8 @@ def run_team(args: argparse.Namespace) -> int:
              "--seed", str(args.seed), "--timeout", str(args.timeout),
              "--tick-budget", str(args.tick_budget), "--log-level",
              args.log_level, "--log-format", args.log_format]
+    if args.team_key is not None:
+        extra += ["--team-key", args.team_key]
     stopping = False
     started = time.monotonic()
 

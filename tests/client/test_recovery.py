@@ -27,8 +27,9 @@ FIXED_TEAM = Path(__file__).with_name("teams") / "fixed"
 class Server:
     """The real-time server on 127.0.0.1, running until :meth:`stop`."""
 
-    def __init__(self) -> None:
-        self.core = ServerCore(ServerConfig(client_timeout_s=1.0), start_time=time.monotonic())
+    def __init__(self, **config) -> None:
+        self.core = ServerCore(ServerConfig(client_timeout_s=1.0, **config),
+                               start_time=time.monotonic())
         self.server = RealtimeServer(self.core, ("127.0.0.1", 0))
         self.port = self.server.client_port
         self.thread = threading.Thread(target=lambda: asyncio.run(self.server.run()),
@@ -136,3 +137,25 @@ def test_kickoff_team_restarts_a_killed_client_and_counts_it():
     assert "robot blue 2's client exited with code -9" in stderr
     assert "restarting it in 0.5 s (restart 1)" in stderr
     assert "1 restart(s); per robot: 1: exit 0, restarted 0, 2: exit 0, restarted 1" in stderr
+
+
+def test_kickoff_team_hands_its_team_key_to_every_client(tmp_path):
+    key = tmp_path / "blue.key"
+    key.write_text("s3cret-blue-key\n", encoding="utf-8")
+    with Server(team_keys={Team.BLUE: "s3cret-blue-key"}) as server:
+        team = subprocess.Popen(
+            [sys.executable, "-m", "framework.cli", "team", "--team", str(FIXED_TEAM),
+             "--color", "blue", "--robots", "2", "--server", f"127.0.0.1:{server.port}",
+             "--defend", "negative", "--team-key", str(key)], cwd=REPOSITORY,
+            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+        try:
+            server.wait_until(lambda: server.playing(1) and server.playing(2), 90,
+                              "the keyed team never played")
+            team.send_signal(signal.SIGTERM)
+            _, stderr = team.communicate(timeout=30)
+        finally:
+            if team.poll() is None:
+                team.kill()
+                team.wait()
+    assert team.returncode == 0, stderr
+    assert server.core.counters["client.rejected.bad-key"] == 0
