@@ -48,14 +48,10 @@ class Hierarchy:
     base: Path
 
 
-def _mounts() -> list[tuple[str, str, str, set[str]]]:
+def _mounts(mountinfo: str) -> list[tuple[str, str, str, set[str]]]:
     """(mount point, root inside the hierarchy, file-system type, super options) of cgroups."""
     found: list[tuple[str, str, str, set[str]]] = []
-    try:
-        lines = Path("/proc/self/mountinfo").read_text().splitlines()
-    except OSError:
-        return found
-    for line in lines:
+    for line in mountinfo.splitlines():
         left, _, right = line.partition(" - ")
         fields, tail = left.split(), right.split()
         if len(fields) < 5 or len(tail) < 3 or tail[0] not in ("cgroup", "cgroup2"):
@@ -70,12 +66,21 @@ def _inside(mount: str, root: str, path: str) -> Path:
     return Path(mount) if relative in (".", "") else Path(mount) / relative
 
 
-def detect() -> dict[str, Hierarchy]:
-    """Per controller of :data:`CONTROLLERS`, where this process's group is (missing: none)."""
+def detect(proc_cgroup: str | None = None, mountinfo: str | None = None) -> dict[str, Hierarchy]:
+    """Per controller of :data:`CONTROLLERS`, where this process's group is (missing: none).
+
+    Args:
+        proc_cgroup: the text of ``/proc/self/cgroup`` (default: read it).
+        mountinfo: the text of ``/proc/self/mountinfo`` (default: read it).
+    """
     try:
-        lines = Path("/proc/self/cgroup").read_text().splitlines()
+        if proc_cgroup is None:
+            proc_cgroup = Path("/proc/self/cgroup").read_text()
+        if mountinfo is None:
+            mountinfo = Path("/proc/self/mountinfo").read_text()
     except OSError:
         return {}
+    lines = proc_cgroup.splitlines()
     v1: dict[str, str] = {}
     v2_path = None
     for line in lines:
@@ -85,7 +90,7 @@ def detect() -> dict[str, Hierarchy]:
             v2_path = path
         for name in names.split(","):
             v1[name] = path
-    mounts = _mounts()
+    mounts = _mounts(mountinfo)
     found: dict[str, Hierarchy] = {}
     for controller in CONTROLLERS:
         if controller in v1:
