@@ -61,8 +61,14 @@ class LockstepMatch:
         out = self.sim.step()
         saved = self.server.budget_s
         self.server.budget_s = budget_s
+        # One frame served again: on the server's clock it arrives at one time too, or its
+        # capture time would fall behind the clock by a frame per repeat, and the server's
+        # vision-time check (framework/server/vision_clock.py) would take the camera's clock
+        # for one that jumped.
+        arrived = self.server.time
         try:
             for _ in range(frames):
+                self.server.time = arrived
                 self.server.step(list(out.vision), [(packet, False) for packet in out.referee])
         finally:
             self.server.budget_s = saved

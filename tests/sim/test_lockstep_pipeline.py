@@ -169,3 +169,26 @@ def test_finish_serves_the_frame_simulated_ahead_and_only_that():
     assert sim.frame == 4  # the simulator and the served frames agree again
     plain = LockstepMatch(Simulator(SimConfig(referee=None), seed=2), server)
     assert plain.finish() is None
+
+
+def test_the_warm_up_serves_its_frame_at_one_server_time_so_no_camera_seems_to_jump():
+    # The warm-up serves the first frame 30 times. Were the server's clock to run on meanwhile,
+    # the frame's capture time would fall 30 frames (0.5 s) behind it: more than the vision-time
+    # check's 0.25 s, so the camera's frames would be dropped as jumped and its clock followed
+    # to an offset of -0.4 s, with a warning in every match.
+    sim = Simulator(SimConfig(referee=None), seed=3)
+    core = ServerCore(ServerConfig(field=sim.field), start_time=0.0)
+    with LockstepServer(core, budget_s=5.0) as server:
+        client = _CountingClient(server.port)
+        client.start()
+        assert server.wait_for_clients(1, timeout_s=5.0)
+        match = LockstepMatch(sim, server, pipelined=True)
+        match.warm_up()
+        for _ in range(20):
+            match.step()
+        client.sock.close()
+    jumped = {k: v for k, v in core.counters.items() if k.startswith("vision.re")}
+    assert jumped == {}
+    assert core.vision_clocks.cameras() == {("vision", 0): 0.0, ("vision", 1): 0.0}
+    # 30 warm-up frames at the first frame's time, then one period per frame
+    assert server.time == pytest.approx(21 / 60)
