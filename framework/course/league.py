@@ -32,6 +32,7 @@ import json
 import logging
 import math
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -334,8 +335,7 @@ def play_one(spec: dict) -> dict:
     Runs in a worker process: prepares each student team's working copy (exercises plus the
     student's files), plays the match with the students' robots sandboxed, and moves the
     match's folder (``match.log``, ``result.json``, the clients' output) into
-    ``OUT/matches/<id>/`` in one rename. A side whose clients all exited before the match
-    began (a team that does not load) forfeits: the match counts as lost by it, 0:0.
+    ``OUT/matches/<id>/`` in one rename.
 
     Raises:
         RuntimeError: the match could not be played for reasons that are nobody's fault (the
@@ -385,18 +385,16 @@ def play_one(spec: dict) -> dict:
         config = MatchConfig(names["blue"], names["yellow"], seed=spec["seed"],
                              duration_s=plan["duration_s"], robots_per_team=plan["robots"],
                              budget_s=plan["budget_s"], client_command=command)
-        forfeit = None
         try:
             data = play_match_json(config, partial)
         except ClientsFailed as error:
-            sides = {name.partition("-")[0] for name, failure in error.failures.items()
-                     if failure.get("exit") is not None}
-            if len(sides) != 1:
-                raise RuntimeError(f"match {spec['id']}: {error}") from None
-            forfeit = sides.pop()
-            data = None
-            write_atomic(partial / "forfeit.txt", str(error) + "\n")
-        result = summarise(spec, data, forfeit, time.monotonic() - started)
+            # Every student team loaded in its sandbox before the league began (preflight),
+            # so clients that cannot start now point at the machine or the framework, not at
+            # a team: not recorded, played again on the next run.
+            raise RuntimeError(f"match {spec['id']}: {error}") from None
+        logged = {side: log_faults(partial, data, side, plan["robots"])
+                  for side in ("blue", "yellow")}
+        result = summarise(spec, data, None, time.monotonic() - started, logged)
         write_atomic(partial / "league-result.json", json.dumps(result, indent=1))
         if final.exists():
             shutil.rmtree(final)
@@ -414,8 +412,36 @@ def play_match_json(config, folder: Path) -> dict:
     return play_match(config, folder).to_json()
 
 
-def summarise(spec: dict, data: dict | None, forfeit: str | None, wall_s: float) -> dict:
-    """The league's record of a match from its ``result.json`` document (or its forfeit)."""
+FAULT_LINE = re.compile(r"\(fault: ([a-z ]+), seen (\d+) time\(s\)")
+"""A fault as a client logs it (:mod:`framework.client.engine`); the count is cumulative."""
+
+
+def log_faults(folder: Path, data: dict, side: str, robots: int) -> int:
+    """Faults logged by the robots of ``side`` that reported no counters at exit (a sandboxed
+    client is stopped with its sandbox, before its closing counters): per robot and kind the
+    highest "seen N time(s)", summed."""
+    total = 0
+    for number in range(1, robots + 1):
+        robot = f"{side}-{number}"
+        if robot in data.get("faults", {}):
+            continue   # its own counters are in the result
+        try:
+            text = (folder / "clients" / f"{robot}.log").read_text(encoding="utf-8",
+                                                                    errors="replace")
+        except OSError:
+            continue
+        seen: dict[str, int] = {}
+        for label, count in FAULT_LINE.findall(text[-2**20:]):
+            seen[label] = max(seen.get(label, 0), int(count))
+        total += sum(seen.values())
+    return total
+
+
+def summarise(spec: dict, data: dict | None, forfeit: str | None, wall_s: float,
+              logged: dict[str, int] | None = None) -> dict:
+    """The league's record of a match from its ``result.json`` document (``data``), with the
+    faults the sandboxed robots logged (``logged``); with ``data`` None, a forfeit by the side
+    ``forfeit`` (a loss, 0:0; kept for records made by hand or by an older league)."""
     sides = ("blue", "yellow")
     record = {"id": spec["id"], "round": spec["round"], "leg": spec["leg"],
               "seed": spec["seed"], "key": spec["key"],
@@ -437,6 +463,8 @@ def summarise(spec: dict, data: dict | None, forfeit: str | None, wall_s: float)
         side = robot.partition("-")[0]
         if side in faults:
             faults[side] += 1   # a client that ended during the match
+    for side, count in (logged or {}).items():
+        faults[side] += count
     winner = ("blue" if score["blue"] > score["yellow"] else
               "yellow" if score["yellow"] > score["blue"] else None)
     record.update(score=score, fouls={side: int(data["teams"][side]["fouls"]) for side in sides},

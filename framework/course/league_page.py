@@ -45,6 +45,9 @@ def plot_ratings(doc: dict, path: Path) -> None:
         axes.fill_between(rounds, [m - s for m, s in zip(mu, sigma)],
                           [m + s for m, s in zip(mu, sigma)], color=line.get_color(),
                           alpha=0.12)
+    from matplotlib.ticker import MaxNLocator
+
+    axes.xaxis.set_major_locator(MaxNLocator(integer=True))
     axes.set_xlabel("after round (0: before the first)")
     axes.set_ylabel("rating mu (band: +-1 sigma)")
     axes.set_title(f"League ratings (OpenSkill Plackett-Luce), {doc['format']}, "

@@ -249,13 +249,13 @@ def test_a_real_league_killed_half_way_finishes_with_the_same_standings(tmp_path
     command = [sys.executable, "-m", "framework.cli", "league", str(submissions), "--duration",
                "4", "--robots", "2", "--jobs", "2", "--seed", "5"]
     straight = subprocess.run(command + ["--out", str(tmp_path / "straight")], cwd=REPOSITORY,
-                              capture_output=True, text=True, timeout=600)
+                              capture_output=True, text=True, timeout=1800)
     assert straight.returncode == 0, straight.stderr[-3000:]
     killed_out = tmp_path / "killed"
     process = subprocess.Popen(command + ["--out", str(killed_out)], cwd=REPOSITORY,
                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                start_new_session=True)
-    deadline = time.monotonic() + 300
+    deadline = time.monotonic() + 900   # a loaded machine plays a 4 s match in a minute
     while time.monotonic() < deadline and process.poll() is None:
         if len(list((killed_out / "results").glob("*.json"))) >= 2:
             break
@@ -263,9 +263,9 @@ def test_a_real_league_killed_half_way_finishes_with_the_same_standings(tmp_path
     os.killpg(process.pid, signal.SIGKILL)
     process.wait()
     done = len(list((killed_out / "results").glob("*.json")))
-    assert 2 <= done < 6
+    assert 2 <= done < 6, f"{done} matches were played before the kill"
     again = subprocess.run(command + ["--out", str(killed_out)], cwd=REPOSITORY,
-                           capture_output=True, text=True, timeout=600)
+                           capture_output=True, text=True, timeout=1800)
     assert again.returncode == 0, again.stderr[-3000:]
     assert f"{6 - done} matches played" in again.stdout
     assert standings_of(killed_out) == standings_of(tmp_path / "straight")
