@@ -26,6 +26,7 @@ import asyncio
 import gc
 import json
 import logging
+import os
 import random
 import signal
 import statistics
@@ -314,10 +315,12 @@ def run_server_bench(args) -> int:
         results["core_fuzz"] = fuzz = bench_fuzz(args.core_fuzz)
         print(f"  {fuzz['per_second']} datagrams/s, none raised; rejected: {fuzz['rejected']}")
     if args.fuzz:
-        print(f"flood: {args.fuzz} datagrams at every port, {args.fuzz_runs} runs, 2 CPU "
-              f"burners, a legitimate client playing ...", flush=True)
+        pace = f"{args.fuzz_rate:g} a second" if args.fuzz_rate else "as fast as it can"
+        print(f"flood: {args.fuzz} datagrams at every port ({pace}), {args.fuzz_runs} runs, 2 "
+              f"CPU burners, a legitimate client playing ...", flush=True)
         results["flood"] = flood = bench_flood(args.fuzz, args.fuzz_runs, 2, args.nice,
-                                               args.rt_priority, args.lock_memory)
+                                               args.rt_priority, args.lock_memory,
+                                               args.fuzz_rate)
         for index, run in enumerate(flood["runs"]):
             print(f"  run {index + 1}: {run['datagrams']} datagrams in {run['flood_seconds']} s "
                   f"({run['flood_per_second']}/s): radio {run['radio_per_second']}/s, see "
@@ -365,7 +368,6 @@ def run_server_bench(args) -> int:
 
 def _rss_bytes() -> int | None:
     """This process's resident memory (Linux ``/proc/self/statm``), or None."""
-    import os
     try:
         with open("/proc/self/statm", encoding="ascii") as handle:
             return int(handle.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
@@ -378,7 +380,8 @@ def _rate(times: list[float], start: float, end: float) -> float:
     return inside / (end - start) if end > start else 0.0
 
 
-async def _flood_run(count: int, seed: int, burners: int, priority: tuple) -> dict:
+async def _flood_run(count: int, seed: int, burners: int, priority: tuple,
+                     rate_hz: float) -> dict:
     """One run of the flood: the real-time server here; the player, the fuzzer and the
     burners in processes of their own (framework/server/fuzzload.py)."""
     from framework.radio.transport import UdpSink
@@ -397,10 +400,14 @@ async def _flood_run(count: int, seed: int, burners: int, priority: tuple) -> di
         str(vision_port), stdout=subprocess.PIPE)
     assert player.stdout is not None
     radio_port = int((await player.stdout.readline()).decode())
-    # Only this process (the server), after the load was started, as in the real-time run.
+    # This process (the server), after the load was started, as in the real-time run; and the
+    # player, which stands for the vision computer and a client computer of a field (machines
+    # of their own there): the same niceness. The fuzzer and the burners stay as started.
     from framework.process import claim_the_machine
     if not claim_the_machine("kickoff bench server", *priority):
         raise SystemExit(2)
+    if priority[0]:
+        os.setpriority(os.PRIO_PROCESS, player.pid, priority[0])
     for team in Team:
         server.radio[team] = UdpSink("127.0.0.1", radio_port)
     uncaught: list[str] = []
@@ -412,7 +419,7 @@ async def _flood_run(count: int, seed: int, burners: int, priority: tuple) -> di
     cpu_before = time.process_time()
     fuzzer = await asyncio.create_subprocess_exec(
         *load, "fuzz", "--count", str(count), "--client-port", str(server.client_port),
-        "--vision-port", str(vision_port), "--seed", str(seed),
+        "--vision-port", str(vision_port), "--seed", str(seed), "--rate", str(rate_hz),
         *[arg for port in referee_ports for arg in ("--referee-port", str(port))],
         stdout=subprocess.PIPE)
     fuzz_out, _ = await fuzzer.communicate()
@@ -435,6 +442,8 @@ async def _flood_run(count: int, seed: int, burners: int, priority: tuple) -> di
     stats = server.stats
     start, end = fuzzed["started_at"], fuzzed["ended_at"]
     legit = [e for e in core.sessions.events if e.name == "player"]
+    sees = [t for t in played["see_at"] if start <= t <= end]
+    see_gap = max((b - a for a, b in zip(sees, sees[1:])), default=None)
     internal = sum(value for key, value in core.counters.items() if key.endswith(".internal"))
     return {
         "datagrams": fuzzed["sent"], "flood_seconds": fuzzed["seconds"],
@@ -442,7 +451,10 @@ async def _flood_run(count: int, seed: int, burners: int, priority: tuple) -> di
         "radio_per_second": round(_rate(played["radio_at"], start, end), 1),
         "see_per_second": round(_rate(played["see_at"], start, end), 1),
         "sessions_lost": sum(1 for e in legit if e.kind == "lost"),
-        "player_events": [e.kind for e in legit],
+        "player_events": [(e.kind, round(e.time_s - (start - core.start_time), 2))
+                          for e in legit],
+        "player_longest_see_gap_s": round(see_gap, 3) if see_gap is not None else None,
+        "stalls_over_100ms": sum(1 for late in stats.lateness_s if late > 0.1),
         "foreign_commands": len(played["foreign_at"]),
         "uncaught_exceptions": len(uncaught) + internal,
         "uncaught_examples": uncaught[:3],
@@ -452,6 +464,7 @@ async def _flood_run(count: int, seed: int, burners: int, priority: tuple) -> di
         "cycles": stats.cycles, "missed_cycles": stats.missed_cycles,
         "cycle_lateness": _summary_us(stats.lateness_s) if stats.lateness_s else None,
         "radio_packets_sent": core.counters["radio.packets"],
+        "sent_to_clients": {key: core.counters[key] for key in ("see.sent", "hear.sent")},
         "rejected": {key: value for key, value in sorted(core.counters.items())
                      if "rejected" in key or key.startswith("socket.")},
     }
@@ -462,17 +475,20 @@ FLOOD_FIGURES = ("radio_per_second", "see_per_second", "sessions_lost", "foreign
 
 
 def bench_flood(count: int, runs: int = 3, burners: int = 2, nice: int = 0,
-                rt_priority: int | None = None, lock_memory: bool = False) -> dict:
+                rt_priority: int | None = None, lock_memory: bool = False,
+                rate_hz: float = 0.0) -> dict:
     """``--fuzz N``: ``runs`` runs of N flooding datagrams while ``burners`` processes keep the
     CPUs busy and a legitimate client plays; the median of each figure over the runs. The
     priority options apply to the server (this process) as in the real-time run."""
     logging.getLogger("kickoff.server").setLevel(logging.ERROR)
     priority = (nice, rt_priority, lock_memory)
-    results = [asyncio.run(_flood_run(count, seed, burners, priority)) for seed in range(runs)]
+    results = [asyncio.run(_flood_run(count, seed, burners, priority, rate_hz))
+               for seed in range(runs)]
     medians = {name: statistics.median(r[name] for r in results if r[name] is not None)
                for name in FLOOD_FIGURES if any(r[name] is not None for r in results)}
     return {"runs": results, "median": medians, "count": count, "burners": burners,
             "nice": nice, "rt_priority": rt_priority, "lock_memory": lock_memory,
+            "rate_hz": rate_hz,
             "load_average": _load_average()}
 
 

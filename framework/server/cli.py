@@ -120,6 +120,9 @@ def register(commands, bench_targets) -> None:
                                    "(default 0: off; the issue's figure is for 1000000)")
     bench_server.add_argument("--fuzz-runs", type=int, default=3, metavar="R",
                               help="runs of the flood; the median is reported (default 3)")
+    bench_server.add_argument("--fuzz-rate", type=float, default=0.0, metavar="HZ",
+                              help="datagrams a second of the flood (default 0: as fast as the "
+                                   "flooding process can)")
     add_priority_options(bench_server, "the real-time server (not its load)")
     bench_server.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     add_logging_options(bench_server, default="WARNING")

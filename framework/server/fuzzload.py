@@ -79,6 +79,8 @@ def player(server_port: int, vision_port: int) -> int:
                 vision.sendto(packet, ("127.0.0.1", vision_port))
             frame += 1
             next_frame = start + frame / FRAME_RATE_HZ
+        if connected and see_at and now - see_at[-1] > 1.0:
+            connected = False  # as the client runtime does: no see for a second, init again
         if not connected and now >= next_init:
             client.sendto(init, server)
             inits += 1
@@ -158,7 +160,8 @@ def _mutate(rng: random.Random, data: bytes) -> bytes:
 
 
 def fuzz(count: int, client_port: int, vision_port: int, referee_ports: list[int],
-         seed: int) -> int:
+         seed: int, rate_hz: float = 0.0) -> int:
+    """Send ``count`` datagrams, as fast as possible or at ``rate_hz`` a second."""
     rng = random.Random(seed)
     pools = [(_client_pool(rng), client_port), (_client_pool(rng), client_port),
              (_vision_pool(rng), vision_port)]
@@ -183,6 +186,10 @@ def fuzz(count: int, client_port: int, vision_port: int, referee_ports: list[int
                 sent += 1
             if sent >= count:
                 break
+            if rate_hz:
+                ahead = started + sent / rate_hz - time.monotonic()
+                if ahead > 0:
+                    time.sleep(ahead)
     seconds = time.monotonic() - started
     print(json.dumps({"sent": sent, "failed": failed, "seconds": round(seconds, 2),
                       "started_at": started, "ended_at": started + seconds}), flush=True)
@@ -206,12 +213,14 @@ def main(argv: list[str] | None = None) -> int:
     flood.add_argument("--vision-port", type=int, required=True)
     flood.add_argument("--referee-port", type=int, action="append", default=[])
     flood.add_argument("--seed", type=int, default=0)
+    flood.add_argument("--rate", type=float, default=0.0, help="datagrams a second (0: all)")
     roles.add_parser("burn")
     args = parser.parse_args(argv)
     if args.role == "player":
         return player(args.server_port, args.vision_port)
     if args.role == "fuzz":
-        return fuzz(args.count, args.client_port, args.vision_port, args.referee_port, args.seed)
+        return fuzz(args.count, args.client_port, args.vision_port, args.referee_port, args.seed,
+                    args.rate)
     return burn()
 
 

@@ -19,6 +19,7 @@ flood on the server's port cannot crowd out the ``com`` of a client that has a r
 from __future__ import annotations
 
 import asyncio
+import errno
 import gc
 import logging
 import socket
@@ -66,6 +67,11 @@ class ReadLimits:
         client_rate_hz: datagrams per second one client address may send (a client sends about
             60-180); more are dropped unread, counted as ``client.rejected.rate-limit``.
         client_burst: datagrams above the rate an address may send at once.
+        say_rate_hz: ``say`` messages a second one client address may send: every one is
+            relayed to each teammate, so a client saying more than it needs floods them (a
+            team's roles announce a change of role, and passes, a few times a second). More
+            are dropped unread, counted as ``client.rejected.say-rate``.
+        say_burst: ``say`` messages above that rate at once.
     """
 
     client_s: float = 0.002
@@ -76,6 +82,8 @@ class ReadLimits:
     batch: int = 64
     client_rate_hz: float = 300.0
     client_burst: float = 60.0
+    say_rate_hz: float = 30.0
+    say_burst: float = 10.0
 
 
 class _RateLimit:
@@ -168,6 +176,7 @@ class RealtimeServer:
         self._stopped: asyncio.Event | None = None
         self._frame_sent_this_cycle = False
         self._rate = _RateLimit(self.limits.client_rate_hz, self.limits.client_burst)
+        self._say_rate = _RateLimit(self.limits.say_rate_hz, self.limits.say_burst)
         self._session_socks: dict[Address, socket.socket] = {}
         self._work_s: dict[socket.socket, float] = {}  # reading time this cycle, per socket
         self._reads: dict[socket.socket, int] = {}  # datagrams this cycle, per session socket
@@ -199,8 +208,11 @@ class RealtimeServer:
                 datagram = sock.recvfrom(MAX_DATAGRAM_BYTES)
             except (BlockingIOError, InterruptedError):
                 break
-            except OSError:
+            except OSError as error:
+                # e.g. ECONNREFUSED on a client's own socket: ICMP said its port was closed
                 self.core.counters["socket.receive-errors"] += 1
+                name = errno.errorcode.get(error.errno or 0, "other")
+                self.core.counters[f"socket.receive-errors.{name}"] += 1
                 break
             yield datagram
             used += clock() - started
@@ -226,37 +238,46 @@ class RealtimeServer:
         self._paused.clear()
 
     def _on_client_readable(self) -> None:
-        core, clock, rate = self.core, self.clock, self._rate
+        core, clock = self.core, self.clock
         for data, address in self._read(self.client_sock, self.limits.client_s,
                                         self._on_client_readable):
             now = clock()
-            if not rate.allow(address, now):
-                core.refuse("client.rejected.rate-limit", f"client {format_address(address)}",
-                            f"client {format_address(address)} sends more than "
-                            f"{self.limits.client_rate_hz:g} datagrams a second; the excess is "
-                            f"dropped unread", now)
+            if not self._allowed(address, data, now):
                 continue
             self._send(core.on_datagram(address, data, now))
             if address not in self._session_socks and core.sessions.get(address) is not None:
                 self._open_session_socket(address)
 
     def _on_session_readable(self, sock: socket.socket, address: Address) -> None:
-        core, clock, rate = self.core, self.clock, self._rate
+        core, clock = self.core, self.clock
         limit = self.limits.session_datagrams
         for data, source in self._read(sock, self.limits.session_s, self._on_session_readable,
                                        sock, address):
             count = self._reads[sock] = self._reads.get(sock, 0) + 1
             now = clock()
-            if source != address or not rate.allow(address, now):
-                core.refuse("client.rejected.rate-limit", f"client {format_address(address)}",
-                            f"client {format_address(address)} sends more than "
-                            f"{self.limits.client_rate_hz:g} datagrams a second; the excess is "
-                            f"dropped unread", now)
-            else:
+            if source == address and self._allowed(address, data, now):
                 self._send(core.on_datagram(address, data, now))
             if count >= limit:
                 self._pause(sock, self._on_session_readable, sock, address)
                 return
+
+    def _allowed(self, address: Address, data: bytes, now: float) -> bool:
+        """Within the address's rate limits (all datagrams, and ``say``)? Else refused, counted
+        and logged (at most once a second per address)."""
+        limits = self.limits
+        if not self._rate.allow(address, now):
+            self.core.refuse("client.rejected.rate-limit", f"client {format_address(address)}",
+                             f"client {format_address(address)} sends more than "
+                             f"{limits.client_rate_hz:g} datagrams a second; the excess is "
+                             f"dropped unread", now)
+            return False
+        if data[:8].lstrip().startswith(b"(say") and not self._say_rate.allow(address, now):
+            self.core.refuse("client.rejected.say-rate", f"client {format_address(address)}",
+                             f"client {format_address(address)} sends more than "
+                             f"{limits.say_rate_hz:g} say a second, each relayed to every "
+                             f"teammate; the excess is dropped unread", now)
+            return False
+        return True
 
     def _open_session_socket(self, address: Address) -> None:
         """A socket of the client's own, on the server's port, connected to the client: the

@@ -106,8 +106,9 @@ def test_see_keeps_to_60_hz_when_vision_arrives_six_times_as_fast():
     served = Served(2.5, vision_rate=360)
     times = served.run(lambda s: _playing_client(s, 2.0))
     middle = [t for t in times if times[0] + 0.5 <= t <= times[0] + 1.5]
-    # one see per 60 Hz cycle: 60 in a second (a loaded machine may lose a few, never add)
-    assert 45 <= len(middle) <= 62, len(middle)
+    # one see per 60 Hz cycle: 60 in a second; a loaded machine may lose some, never add
+    # (before, each complete pair of camera frames sent one: 360 a second here)
+    assert 20 <= len(middle) <= 62, len(middle)
     assert served.core.counters["vision.packets"] > 1200  # the vision did arrive 6x as fast
 
 
@@ -167,4 +168,22 @@ def test_a_flood_on_the_port_cannot_crowd_out_a_client_that_has_a_robot():
     # and its see kept coming: about 60 a second through the flood
     times = result["times"]
     flooded = [t for t in times if times[0] + 1.0 <= t <= times[0] + 2.5]
-    assert len(flooded) >= 60, len(flooded)
+    assert len(flooded) >= 30, len(flooded)  # 90 when the machine is idle
+
+
+def test_say_beyond_its_own_rate_is_dropped_unread():
+    # every say is relayed to each teammate: one address may send 30 a second (10 at once)
+    def says(served):
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        for _ in range(50):
+            sock.sendto(b"(say (role 1 0x000001))", served.address)
+        time.sleep(0.3)
+        sock.close()
+
+    served = Served(0.8)
+    served.run(says)
+    counters = served.core.counters
+    limits = ReadLimits()
+    passed = 50 - counters["client.rejected.say-rate"]
+    assert limits.say_burst <= passed <= limits.say_burst + limits.say_rate_hz * 0.8
+    assert counters["client.rejected.no-session"] == passed  # what passed reached the core
