@@ -1,7 +1,11 @@
 """A student's robot client in its sandbox: the seccomp filter first, then ``kickoff client``.
 
 Started by the relay (:mod:`framework.grading.team_match`) inside the robot's sandbox, with the
-same arguments as ``python -m framework.client``. Before the student's team is loaded, it
+arguments of ``kickoff client``. It runs the ``kickoff`` program (``framework.cli``) in this
+process, as ``python -m framework.cli client ...`` would (the command the relay started before
+the filter existed): the filter refuses ``execve``, so it cannot start that command itself, and
+a program run is not an import (the grading layer imports nothing from the command line's).
+Before the student's team is loaded, it
 installs the team mode of :mod:`framework.grading.seccomp`: threads and UDP sockets (the
 client's connection to its match, which the relay carries) stay allowed; new processes, other
 sockets and ``ptrace`` kill the client, and the launcher labels that ``rule violation``.
@@ -10,13 +14,14 @@ sockets and ``ptrace`` kill the client, and the launcher labels that ``rule viol
 from __future__ import annotations
 
 import os
+import runpy
 import sys
 
 from framework.grading import seccomp
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m framework.grading.team_client ARGS`` (ARGS as for ``framework.client``)."""
+    """``python -m framework.grading.team_client ARGS`` (ARGS as for ``kickoff client``)."""
     try:
         seccomp.install_from_environment()
     except seccomp.SeccompUnavailable as error:
@@ -24,9 +29,13 @@ def main(argv: list[str] | None = None) -> int:
             print(f"the sandbox's seccomp filter could not be installed: {error}",
                   file=sys.stderr)
             return 3
-    from framework.client.cli import main as client_main
-
-    return client_main(argv)
+    sys.argv = ["kickoff", "client", *(sys.argv[1:] if argv is None else argv)]
+    try:
+        runpy.run_module("framework.cli", run_name="__main__", alter_sys=True)
+    except SystemExit as done:
+        code = done.code
+        return code if isinstance(code, int) else (0 if code is None else 1)
+    return 0
 
 
 if __name__ == "__main__":

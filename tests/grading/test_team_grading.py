@@ -16,8 +16,9 @@ ONE grade_all run. What must hold:
   and the wrong team's kicks only go at its own goal: at most a draw, 1 point, for both. (The
   baseline needs its 10 s kick-off wait in the second half, so it scores nothing either in 4 s.)
 * the synthetic fault cases of ``submissions/team/`` (a field role that raises every tick, loops
-  for ever, calls ``sys.exit``, opens a socket) each get their label -- ``crash``, ``timeout``,
-  ``rule violation``, ``rule violation`` -- never an infrastructure error; their robot stands
+  for ever, calls ``sys.exit``, opens a socket, forks through ctypes) each get their label --
+  ``crash``, ``timeout``, ``rule violation``, ``rule violation``, ``rule violation`` -- never an
+  infrastructure error; their robot stands
   still and the match is played to its end; none of them can win (they never kick): at most 1
   point; and the other teams' grades in the same run are as above.
 """
@@ -46,6 +47,7 @@ FAULTS = {  # submission -> (label, what the reason must name)
     "endless_loop": ("timeout", "50 ms of CPU time"),
     "sys_exit": ("rule violation", "sys.exit(3)"),
     "socket": ("rule violation", "opening a network socket"),   # seccomp: TCP is refused
+    "ctypes_fork": ("rule violation", "through ctypes"),          # seccomp: no process
 }
 OWN_GOAL = """
 
