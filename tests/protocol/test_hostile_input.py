@@ -112,7 +112,8 @@ def _decodes_or_refuses(decode, data) -> None:
 
 HOSTILE = settings(max_examples=600, deadline=None, database=None,
                    suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
-                                          HealthCheck.filter_too_much])
+                                          HealthCheck.filter_too_much,
+                                          HealthCheck.large_base_example])
 
 
 @HOSTILE

@@ -11,5 +11,5 @@ def test_a_small_flood_bench_reports_every_figure_and_no_harm():
         "radio_per_second", "see_per_second", "sessions_lost", "foreign_commands"}
     assert run["sessions_lost"] == 0 and run["foreign_commands"] == 0
     assert run["uncaught_exceptions"] == 0
-    assert run["player_events"][0] == "connected"
+    assert run["player_events"][0][0] == "connected"
     assert sum(run["rejected"].values()) > 0  # the flood did reach the server
