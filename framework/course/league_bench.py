@@ -89,17 +89,24 @@ EXPECTED_TIERS: tuple[tuple[str, ...], ...] = (("@reference",), tuple(WEAKNESSES
 """The known order of strength, best first; within a tier the order is not known."""
 
 
-def tier_violations(standings: list[dict], by: str = "mu") -> list[str]:
-    """Pairs of entrants from different tiers whose ratings are in the wrong order."""
+def tier_violations(standings: list[dict], by: str = "mu", beyond_sigmas: float = 0.0
+                    ) -> list[str]:
+    """Pairs of entrants from different tiers whose ratings are in the wrong order; with
+    ``beyond_sigmas``, only those where the lower tier is ahead by more than that many combined
+    sigmas (``sqrt(sigma_a^2 + sigma_b^2)``), i.e. wrong beyond the ratings' uncertainty."""
     value = {row["name"]: row[by] for row in standings}
+    sigma = {row["name"]: row["sigma"] for row in standings}
     problems = []
     for upper_index, upper in enumerate(EXPECTED_TIERS):
         for lower in EXPECTED_TIERS[upper_index + 1:]:
             for a in upper:
                 for b in lower:
-                    if a in value and b in value and not value[a] > value[b]:
+                    if a not in value or b not in value:
+                        continue
+                    spread = (sigma[a] ** 2 + sigma[b] ** 2) ** 0.5
+                    if value[b] - value[a] >= beyond_sigmas * spread and not value[a] > value[b]:
                         problems.append(f"{a} ({by} {value[a]:.2f}) is not above {b} "
-                                        f"({value[b]:.2f})")
+                                        f"({value[b]:.2f}; combined sigma {spread:.2f})")
     return problems
 
 
@@ -119,5 +126,6 @@ def run_bench(out: Path, options, progress=print) -> dict:
                     "matches_per_hour": round(doc["played_this_run"] / wall * 3600, 1)
                     if doc["played_this_run"] else None,
                     "violations_mu": tier_violations(doc["standings"], "mu"),
-                    "violations_ordinal": tier_violations(doc["standings"], "ordinal")}
+                    "violations_ordinal": tier_violations(doc["standings"], "ordinal"),
+                    "violations_beyond_1_sigma": tier_violations(doc["standings"], "mu", 1.0)}
     return doc

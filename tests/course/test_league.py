@@ -274,3 +274,16 @@ def test_a_real_league_killed_half_way_finishes_with_the_same_standings(tmp_path
     assert not list((killed_out / "matches").glob(".*partial*"))
     for match in doc["matches"]:
         assert (killed_out / match["log"]).stat().st_size > 1000
+
+
+def test_faults_of_sandboxed_robots_come_from_their_log_lines(tmp_path):
+    (tmp_path / "clients").mkdir()
+    (tmp_path / "clients" / "yellow-1.log").write_text(
+        "robot yellow 1: AT1.tick raised ZeroDivisionError (fault: crash, seen 1 time(s))\n"
+        "robot yellow 1: AT1.tick raised ZeroDivisionError (fault: crash, seen 8 time(s))\n"
+        "robot yellow 1: GK.tick over 50 ms of CPU time (fault: timeout, seen 2 time(s))\n")
+    (tmp_path / "clients" / "blue-1.log").write_text(
+        "robot blue 1: x (fault: crash, seen 5 time(s))\n")
+    data = {"faults": {"blue-1": {"role.errors": 5}}}   # blue-1 reported its own counters
+    assert league.log_faults(tmp_path, data, "yellow", 2) == 10
+    assert league.log_faults(tmp_path, data, "blue", 2) == 0
