@@ -375,6 +375,15 @@ def _rss_bytes() -> int | None:
         return None
 
 
+def _ordinary() -> None:
+    """In a child before it runs: the ordinary scheduling class at niceness 0."""
+    try:
+        os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        os.setpriority(os.PRIO_PROCESS, 0, 0)
+    except OSError:
+        pass  # not allowed: then it had no other priority to lose
+
+
 def _rate(times: list[float], start: float, end: float) -> float:
     inside = sum(1 for t in times if start <= t <= end)
     return inside / (end - start) if end > start else 0.0
@@ -394,10 +403,14 @@ async def _flood_run(count: int, seed: int, burners: int, priority: tuple,
     vision_port = server.vision_sock.getsockname()[1]
     referee_ports = [sock.getsockname()[1] for sock, _ in server.referee_socks]
     load = [sys.executable, "-m", "framework.server.fuzzload"]
-    burning = [await asyncio.create_subprocess_exec(*load, "burn") for _ in range(burners)]
+    # Every load process starts as an ordinary one: a second run's children would otherwise
+    # inherit the priority the first run gave this process (two SCHED_FIFO burners would
+    # take the machine from everything else).
+    burning = [await asyncio.create_subprocess_exec(*load, "burn", preexec_fn=_ordinary)
+               for _ in range(burners)]
     player = await asyncio.create_subprocess_exec(
         *load, "player", "--server-port", str(server.client_port), "--vision-port",
-        str(vision_port), stdout=subprocess.PIPE)
+        str(vision_port), stdout=subprocess.PIPE, preexec_fn=_ordinary)
     assert player.stdout is not None
     radio_port = int((await player.stdout.readline()).decode())
     # This process (the server), after the load was started, as in the real-time run; and the
@@ -408,6 +421,8 @@ async def _flood_run(count: int, seed: int, burners: int, priority: tuple,
         raise SystemExit(2)
     if priority[0]:
         os.setpriority(os.PRIO_PROCESS, player.pid, priority[0])
+    if priority[1] is not None:
+        os.sched_setscheduler(player.pid, os.SCHED_FIFO, os.sched_param(priority[1]))
     for team in Team:
         server.radio[team] = UdpSink("127.0.0.1", radio_port)
     uncaught: list[str] = []
@@ -421,7 +436,7 @@ async def _flood_run(count: int, seed: int, burners: int, priority: tuple,
         *load, "fuzz", "--count", str(count), "--client-port", str(server.client_port),
         "--vision-port", str(vision_port), "--seed", str(seed), "--rate", str(rate_hz),
         *[arg for port in referee_ports for arg in ("--referee-port", str(port))],
-        stdout=subprocess.PIPE)
+        stdout=subprocess.PIPE, preexec_fn=_ordinary)
     fuzz_out, _ = await fuzzer.communicate()
     fuzzed = json.loads(fuzz_out.decode().strip().splitlines()[-1])
     rss_after = _rss_bytes()
