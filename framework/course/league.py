@@ -599,12 +599,63 @@ def _alive(pid: int) -> bool:
     return True
 
 
-def preflight(entrants: list[Entrant], kind: str) -> dict[str, str]:
-    """Load every student team once in its sandbox; name -> error for those that do not load
-    (they are left out of the league, with the error in ``league.json``)."""
-    from framework.grading.runner import prepare_work
-    from framework.grading.sandbox import Limits
+CHECK_ENTRIES = (
+    "import os, sys\nfrom framework.grading import seccomp\n"
+    "try:\n    seccomp.install_from_environment()\n"
+    "except seccomp.SeccompUnavailable as error:\n"
+    "    if os.environ.get('KICKOFF_SECCOMP_REQUIRED') == '1':\n"
+    "        print('no seccomp filter:', error, file=sys.stderr)\n        sys.exit(4)\n"
+    "from framework.client.team import resolve_team, TeamError\n"
+    "from framework.client.cli import check_team\n"
+    "try:\n    problem = check_team(resolve_team(sys.argv[1]))\nexcept TeamError as error:\n"
+    "    problem = str(error)\n"
+    "if problem:\n    print(problem, file=sys.stderr)\n    sys.exit(3)\n")
+"""What a client checks at start-up (``kickoff client``: the manifest, then every entry of it
+imported), run in the team's sandbox."""
+
+
+def team_problem(work: Path, kind: str, slot: int, timeout_s: float = 60.0) -> str | None:
+    """Load the team in ``work/exercises`` in its sandbox as a client does at start-up:
+    None if it loads, else the error. ``team_imports`` of the grader checks the manifest and
+    the package only; a league also needs every module the manifest names (a ``roles.py``
+    that does not parse would stop every client of every match of that team)."""
+    import subprocess
+
+    from framework.grading import sandbox, seccomp
+    from framework.grading.sandbox import InfrastructureError, Limits
     from framework.grading.team_match import SandboxedTeam, team_imports
+
+    limits = Limits(cpu_s=60)
+    problem = team_imports(SandboxedTeam(work, kind, slot, limits), timeout_s)
+    if problem is not None:
+        return problem
+    argv = [sys.executable, "-c", CHECK_ENTRIES,
+            f"{sandbox.submission_folder(work, kind)}/exercises"]
+    env = sandbox.student_environment(work, kind, seccomp.TEAM, False)
+    group = sandbox.make_cgroup(limits, kind, False)
+    try:
+        full = sandbox.command(argv, work, kind, slot, limits, group)
+        result = subprocess.run(full, cwd=str(work), env=env, capture_output=True,
+                                timeout=timeout_s, start_new_session=True,
+                                preexec_fn=lambda: sandbox.apply_limits(limits, group))
+    except subprocess.TimeoutExpired:
+        return f"importing the modules team.toml names took longer than {timeout_s:g} s"
+    except OSError as error:
+        raise InfrastructureError(f"could not start the sandbox: {error}") from None
+    finally:
+        if group is not None:
+            group.remove()
+    if result.returncode == 0:
+        return None
+    text = (result.stderr or result.stdout).decode("utf-8", "replace").strip()
+    return text[:1500] or f"exit status {result.returncode}"   # check_team's message: its head
+
+
+def preflight(entrants: list[Entrant], kind: str) -> dict[str, str]:
+    """Load every student team once in its sandbox (:func:`team_problem`); name -> error for
+    those that do not load (they are left out of the league, with the error in
+    ``league.json``)."""
+    from framework.grading.runner import prepare_work
 
     problems = {}
     with tempfile.TemporaryDirectory(prefix="kickoff-league-check-") as tmp:
@@ -613,7 +664,7 @@ def preflight(entrants: list[Entrant], kind: str) -> dict[str, str]:
                 continue
             work = Path(tmp) / entrant.name
             prepare_work(Path(entrant.submission), work, ("roles.py",))
-            problem = team_imports(SandboxedTeam(work, kind, FIRST_SLOT, Limits(cpu_s=60)))
+            problem = team_problem(work, kind, FIRST_SLOT)
             if problem is not None:
                 problems[entrant.name] = problem
     return problems

@@ -287,3 +287,20 @@ def test_faults_of_sandboxed_robots_come_from_their_log_lines(tmp_path):
     data = {"faults": {"blue-1": {"role.errors": 5}}}   # blue-1 reported its own counters
     assert league.log_faults(tmp_path, data, "yellow", 2) == 10
     assert league.log_faults(tmp_path, data, "blue", 2) == 0
+
+
+@needs_bwrap
+def test_a_team_that_does_not_load_is_left_out_with_its_error(tmp_path):
+    submissions = tmp_path / "submissions"
+    (submissions / "broken").mkdir(parents=True)
+    (submissions / "broken" / "roles.py").write_text("this is not Python\n")
+    (submissions / "empty").mkdir()
+    entrants, _ = league.entrants_of(submissions, anchors=False)
+    entrants.append(Entrant("other", team="baseline", digest="x"))
+    doc = league.run_league(entrants, tmp_path / "out", LeagueOptions(rounds=1),
+                            runner=FakeMatches())
+    assert set(doc["excluded"]) == {"broken"}
+    problem = doc["excluded"]["broken"]   # what kickoff client would say at start-up
+    assert "cannot play" in problem and "roles.py:1" in problem
+    assert {row["name"] for row in doc["standings"]} == {"empty", "other"}
+    assert "broken" in (tmp_path / "out" / "index.html").read_text()
