@@ -51,6 +51,34 @@ def _budget(text: str) -> float:
     return value
 
 
+def _numbers(text: str) -> tuple[int, ...]:
+    """``--number``: ``3``, ``1,2,3`` or ``1-5``: RoboNums, each once, in the order given."""
+    numbers: list[int] = []
+    for part in text.split(","):
+        low, dash, high = part.strip().partition("-")
+        try:
+            first = int(low)
+            last = int(high) if dash else first
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r}: give a RoboNum (3), a list (1,2,3) or a range (1-5)") from None
+        if last < first:
+            raise argparse.ArgumentTypeError(f"{part!r}: a range goes up, like 1-5")
+        numbers.extend(range(first, last + 1))
+    if len(set(numbers)) != len(numbers):
+        raise argparse.ArgumentTypeError(f"{text!r} names a robot twice")
+    return tuple(numbers)
+
+
+def _seed_list(text: str) -> tuple[int, ...]:
+    """``--seeds``: whole numbers separated by commas."""
+    try:
+        return tuple(int(part) for part in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: give whole numbers separated by commas, "
+                                         f"one per robot, like 11,12,13") from None
+
+
 def _add_common(parser: argparse.ArgumentParser) -> None:
     from framework.client.engine import DEFAULT_TICK_BUDGET_S
     from framework.client.world import DEFEND_SIDES
@@ -87,6 +115,21 @@ def _add_common(parser: argparse.ArgumentParser) -> None:
                              f"{DEFAULT_TICK_BUDGET_S:g}; 0 for no limit)")
 
 
+def _add_client_options(parser: argparse.ArgumentParser) -> None:
+    """The options of ``kickoff client`` (and ``python -m framework.client``)."""
+    _add_common(parser)
+    parser.add_argument("--number", type=_numbers, required=True, metavar="N",
+                        help="the robot's RoboNum (1-5 on the 2010 field); several, as 1,2,3 or "
+                             "1-5, are served by this one process, each with its own socket, "
+                             "seed and role objects")
+    parser.add_argument("--seeds", type=_seed_list, default=None, metavar="S1,S2,...",
+                        help="one seed per robot of --number, in its order (default: --seed "
+                             "for each)")
+    parser.add_argument("--record", metavar="FILE",
+                        help="write every datagram from and to the server to FILE, for "
+                             "kickoff bench client --replay FILE")
+
+
 def register(commands, bench_targets) -> None:
     """Add ``kickoff client``, ``kickoff team`` and ``kickoff bench client``."""
     from framework.options import add_logging_options
@@ -95,12 +138,7 @@ def register(commands, bench_targets) -> None:
         "client", help="run one robot's client program",
         description="Run the client of one robot: connect to the server, and answer every "
                     "'see' with the command the team's roles decide (docs/client.md).")
-    _add_common(client)
-    client.add_argument("--number", type=int, required=True, metavar="N",
-                        help="the robot's RoboNum (1-5 on the 2010 field)")
-    client.add_argument("--record", metavar="FILE",
-                        help="write every datagram from and to the server to FILE, for "
-                             "kickoff bench client --replay FILE")
+    _add_client_options(client)
     add_logging_options(client)
     client.set_defaults(run=run_client)
 
@@ -265,12 +303,23 @@ def stats_line(brain, reason: str) -> str:
 
 
 def run_client(args: argparse.Namespace) -> int:
-    """``kickoff client``: one robot until stopped, the duration, or the server goes away."""
+    """``kickoff client``: one robot (or several, ``--number 1,2,3``, served in one process)
+    until stopped, the duration, or the server goes away."""
     from framework.client.connection import ClientConnection
     from framework.client.engine import RobotBrain
+    from framework.client.group import run_group
     from framework.client.world import DEFEND_SIDES
     from framework.world.field import field_by_name
 
+    numbers: tuple[int, ...] = args.number
+    seeds: tuple[int, ...] = args.seeds or (args.seed,) * len(numbers)
+    if len(seeds) != len(numbers):
+        print(f"kickoff client: --seeds gives {len(seeds)} seed(s) for {len(numbers)} robot(s); "
+              f"give one per robot of --number, in the same order", file=sys.stderr)
+        return 2
+    if args.record and len(numbers) > 1:
+        print("kickoff client: --record records one robot; give one --number", file=sys.stderr)
+        return 2
     spec = _resolve(args.team)
     if spec is None:
         return 2
@@ -279,20 +328,17 @@ def run_client(args: argparse.Namespace) -> int:
         print(f"kickoff client: {problem}", file=sys.stderr)
         return 2
     field = field_by_name(args.field)
-    if not 1 <= args.number <= field.robots_per_team:
-        print(f"kickoff client: --number {args.number}: a RoboNum is 1-{field.robots_per_team} "
-              f"on the {args.field} field", file=sys.stderr)
-        return 2
+    for number in numbers:
+        if not 1 <= number <= field.robots_per_team:
+            print(f"kickoff client: --number {number}: a RoboNum is 1-{field.robots_per_team} "
+                  f"on the {args.field} field", file=sys.stderr)
+            return 2
     if spec.goalkeeper is not None and spec.goalkeeper > field.robots_per_team:
         print(f"kickoff client: {spec.path / 'team.toml'}: goalkeeper = {spec.goalkeeper}, but "
               f"a team has robots 1-{field.robots_per_team} on the {args.field} field; give "
               f"one of them, or 0 for no goalkeeper", file=sys.stderr)
         return 2
     color = Team(args.color)
-    brain = RobotBrain(spec, color, args.number, field, seed=args.seed,
-                       defend_positive=DEFEND_SIDES[args.defend],
-                       tick_budget_s=args.tick_budget or None)
-    name = f"{spec.package[-20:]}-{color.letter}{args.number}".replace("_", "-")
     key = None
     if args.team_key is not None:
         from framework.protocol.team_key import read_team_key
@@ -310,32 +356,46 @@ def run_client(args: argparse.Namespace) -> int:
         from framework.client.team import NAMED_TEAMS
         try:
             recorder = Recorder(args.record, {
-                "color": color.value, "number": args.number,
+                "color": color.value, "number": numbers[0],
                 "team": args.team if args.team in NAMED_TEAMS else str(spec.path),
-                "seed": args.seed, "field": args.field, "defend": args.defend,
+                "seed": seeds[0], "field": args.field, "defend": args.defend,
                 "protocol": args.protocol})
         except OSError as error:
             print(f"kickoff client: --record {args.record}: {error.strerror or error}",
                   file=sys.stderr)
             return 2
-    connection = ClientConnection(brain, args.server, args.protocol, name, args.timeout,
-                                  recorder, key=key)
+    # Each robot has its own brain (its own seeded generator and role objects) and its own
+    # socket, exactly as in a process of its own; several are only served by one loop.
+    connections = []
+    for number, seed in zip(numbers, seeds):
+        brain = RobotBrain(spec, color, number, field, seed=seed,
+                           defend_positive=DEFEND_SIDES[args.defend],
+                           tick_budget_s=args.tick_budget or None)
+        name = f"{spec.package[-20:]}-{color.letter}{number}".replace("_", "-")
+        connections.append(ClientConnection(brain, args.server, args.protocol, name,
+                                            args.timeout, recorder, key=key))
 
     def stop(signum, frame) -> None:
-        connection.stop()
+        for connection in connections:
+            connection.stop()
 
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
-    reason = "crashed"
+    reasons = dict.fromkeys(numbers, "crashed")
     try:
-        reason = connection.run(args.duration)
+        if len(connections) == 1:
+            reasons[numbers[0]] = connections[0].run(args.duration)
+        else:
+            reasons.update(run_group(connections, args.duration))
     finally:
         for sig, handler in previous.items():
             signal.signal(sig, handler)
-        connection.close()
+        for connection in connections:
+            connection.close()
         if recorder is not None:
             recorder.close()
-        print(stats_line(brain, reason), flush=True)
-    return 0 if reason in ("stopped", "duration") else 1
+        for connection in connections:
+            print(stats_line(connection.brain, reasons[connection.brain.number]), flush=True)
+    return 0 if all(reason in ("stopped", "duration") for reason in reasons.values()) else 1
 
 
 def client_command(team: str, color: Team, number: int, server: tuple[str, int],
@@ -519,11 +579,7 @@ def main(argv: list[str] | None = None) -> int:
     from framework.options import add_logging_options, setup_logging
     parser = argparse.ArgumentParser(prog="python -m framework.client",
                                      description="Run one robot's client (= kickoff client).")
-    _add_common(parser)
-    parser.add_argument("--number", type=int, required=True, metavar="N",
-                        help="the robot's RoboNum")
-    parser.add_argument("--record", metavar="FILE",
-                        help="write every datagram from and to the server to FILE")
+    _add_client_options(parser)
     add_logging_options(parser)
     args = parser.parse_args(argv)
     setup_logging(args.log_level, args.log_format)

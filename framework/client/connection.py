@@ -89,6 +89,8 @@ class ClientConnection:
         self._connected_at = 0.0
         self._last_see: float | None = None
         self._stopping = False
+        self._started = self._last_heard = self._next_init = 0.0
+        self._duration_s: float | None = None
         self._selector = selectors.DefaultSelector()
         self._selector.register(self.sock, selectors.EVENT_READ)
 
@@ -114,43 +116,67 @@ class ClientConnection:
 
     def run(self, duration_s: float | None = None) -> str:
         """Serve until stopped; returns why it ended: ``stopped``, ``duration`` or ``timeout``."""
-        started = last_heard = time.monotonic()
-        next_init = started
-        reason = "stopped"
+        self.begin(duration_s)
+        reason = None
         try:
-            while not self._stopping:
+            while reason is None:
                 now = time.monotonic()
-                if duration_s is not None and now - started >= duration_s:
-                    reason = "duration"
-                    break
-                if now - last_heard >= self.timeout_s:
-                    reason = "timeout"
-                    what = "answered no init" if not self.connected else "sent nothing"
-                    log.warning("robot %s %d: the server at %s:%d %s for %.1f s; stopping",
-                                self.brain.color.value, self.brain.number, *self.server, what,
-                                self.timeout_s)
-                    break
-                if self.connected and self._session_lost(now):
-                    self.connected = False
-                    self.counters["reinit"] += 1
-                    log.warning("robot %s %d: no see from the server for %.1f s; its session "
-                                "may have ended (a pause, or a server restart): sending init "
-                                "again", self.brain.color.value, self.brain.number,
-                                now - max(self._last_see or 0.0, self._connected_at))
-                    next_init = now
-                if not self.connected and now >= next_init:
-                    self._send(self.init)
-                    next_init = now + INIT_RETRY_S
-                wait = min(0.1, max(0.0, next_init - now)) if not self.connected else 0.1
-                if self._selector.select(wait):
-                    if self._drain():
-                        last_heard = time.monotonic()
+                reason = self.poll(now)
+                if reason is None and self._selector.select(self.wait_s(now)):
+                    self.on_readable()
         finally:
-            if self.connected:
-                self._send(msg.Bye())
+            self.end(reason or "crashed")
+        return reason
+
+    # The steps of run(), for a process that serves several robots in one loop
+    # (framework.client.group): begin, then poll / wait / on_readable, then end.
+
+    def begin(self, duration_s: float | None = None) -> None:
+        """Start serving: the clocks of the timeout, the duration and the init retries."""
+        self._started = self._last_heard = self._next_init = time.monotonic()
+        self._duration_s = duration_s
+
+    def poll(self, now: float) -> str | None:
+        """The timers: why to stop now (``stopped``, ``duration``, ``timeout``) or None; sends
+        ``init`` when one is due."""
+        if self._stopping:
+            return "stopped"
+        if self._duration_s is not None and now - self._started >= self._duration_s:
+            return "duration"
+        if now - self._last_heard >= self.timeout_s:
+            what = "answered no init" if not self.connected else "sent nothing"
+            log.warning("robot %s %d: the server at %s:%d %s for %.1f s; stopping",
+                        self.brain.color.value, self.brain.number, *self.server, what,
+                        self.timeout_s)
+            return "timeout"
+        if self.connected and self._session_lost(now):
+            self.connected = False
+            self.counters["reinit"] += 1
+            log.warning("robot %s %d: no see from the server for %.1f s; its session "
+                        "may have ended (a pause, or a server restart): sending init "
+                        "again", self.brain.color.value, self.brain.number,
+                        now - max(self._last_see or 0.0, self._connected_at))
+            self._next_init = now
+        if not self.connected and now >= self._next_init:
+            self._send(self.init)
+            self._next_init = now + INIT_RETRY_S
+        return None
+
+    def wait_s(self, now: float) -> float:
+        """How long this connection may wait for a datagram before :meth:`poll` is due."""
+        return min(0.1, max(0.0, self._next_init - now)) if not self.connected else 0.1
+
+    def on_readable(self) -> None:
+        """The socket has datagrams: handle them all."""
+        if self._drain():
+            self._last_heard = time.monotonic()
+
+    def end(self, reason: str) -> None:
+        """Stop serving: ``(bye)`` if connected, and the closing log line."""
+        if self.connected:
+            self._send(msg.Bye())
         log.info("robot %s %d: %s; %s; socket: %s", self.brain.color.value, self.brain.number,
                  reason, self.brain.summary(), dict(sorted(self.counters.items())))
-        return reason
 
     def _session_lost(self, now: float) -> bool:
         """True when the ``see`` stopped coming (see the module docstring)."""

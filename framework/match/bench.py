@@ -1,7 +1,8 @@
 """``kickoff bench match``: where the CPU of a whole match goes, process by process.
 
-A lockstep match (:func:`framework.match.runner.play_match`) runs ten client processes, and the
-match process runs the simulator, the server and the runner. Its real-time factor is bounded by
+A lockstep match (:func:`framework.match.runner.play_match`) runs a client process per team (or,
+with ``--processes robot``, one per robot), and the match process runs the simulator, the server
+and the runner. Its real-time factor is bounded by
 the CPU all of them need per frame: with ``cores`` cores, a frame cannot take less than
 ``total CPU / cores``. This bench plays a match and, over a window in the middle of it (after the
 start and the warm-up), reads every process's CPU time (user + system, ``/proc/PID/stat``) at
@@ -27,7 +28,7 @@ from framework.options import add_logging_options, whole_number
 from framework.world.timing import FRAME_RATE_HZ
 
 _CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
-_CLIENT = re.compile(r"--color (\w+) --number (\d+)")
+_CLIENT = re.compile(r"--color (\w+) --number ([\d,]+)")
 
 
 def _cpu_s(pid: int) -> float | None:
@@ -55,8 +56,9 @@ def _clients() -> dict[int, str]:
         except OSError:
             continue  # gone meanwhile
         match = _CLIENT.search(command)
-        if match is not None:
-            found[int(entry.name)] = f"{match.group(1)}-{match.group(2)}"
+        if match is not None:  # one robot: blue-3; a team's robots in one process: blue
+            color, numbers = match.groups()
+            found[int(entry.name)] = color if "," in numbers else f"{color}-{numbers}"
     return found
 
 
@@ -85,7 +87,8 @@ class _Window:
 
 
 def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
-                cores: int | None = None, pipelined: bool = True) -> dict:
+                cores: int | None = None, pipelined: bool = True,
+                processes: str = "team") -> dict:
     """Play one match and measure it; returns the figures (ms of CPU per frame) and lines."""
     from framework.match.runner import MatchConfig, play_match  # heavy: not at parser time
 
@@ -94,7 +97,7 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     cores = cores or len(os.sched_getaffinity(0))
     started = time.perf_counter()  # the set-up: the simulator, the clients, connecting, warm-up
     result = play_match(MatchConfig(blue=blue, yellow=yellow, seed=seed, duration_s=duration_s,
-                                    pipelined=pipelined), observer=window)
+                                    pipelined=pipelined, processes=processes), observer=window)
     total_wall_s = time.perf_counter() - started
     if not window.frames or "match" not in window.cpu_s:
         raise RuntimeError("the match ended before the measuring window closed; give a longer "
@@ -112,7 +115,8 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
     bound = 1e3 / FRAME_RATE_HZ / (total / cores) if total > 0 else None
     figures = {
         "blue": blue, "yellow": yellow, "seed": seed, "duration_s": duration_s,
-        "pipelined": pipelined, "frames_measured": window.frames, "cores": cores,
+        "pipelined": pipelined, "processes": processes, "frames_measured": window.frames,
+        "cores": cores,
         "cpu_ms_per_frame": per_frame, "client_mean_ms": by_team,
         "total_cpu_ms_per_frame": total, "realtime_bound": bound,
         "realtime_factor": result.realtime_factor,
@@ -123,11 +127,13 @@ def bench_match(blue: str, yellow: str, seed: int, duration_s: float,
         f"{'' if pipelined else ', not pipelined'}; CPU per frame over {window.frames} frames "
         f"in the middle of the match:",
         f"  match process (simulator, server, runner) {per_frame['match']:.3f} ms",
-        *(f"  each {team} client {ms:.3f} ms on average" for team, ms in by_team.items()),
+        *((f"  {team} team's client process (all its robots) {ms:.3f} ms" if team in clients
+           else f"  each {team} client {ms:.3f} ms on average") for team, ms in by_team.items()),
         f"  total {total:.3f} ms, so on {cores} core(s) at most "
         + (f"{bound:.1f}x real time" if bound is not None else "(too short to measure)"),
         f"  reached {result.realtime_factor:.2f}x real time; set-up (make the simulator, start "
-        f"the {len(clients)} clients, connect, warm up) and close {figures['setup_s']:.1f} s",
+        f"the {len(clients)} client processes, connect, warm up) and close "
+        f"{figures['setup_s']:.1f} s",
     ]
     figures["lines"] = lines
     return figures
@@ -142,7 +148,7 @@ def run_match_bench(args: argparse.Namespace) -> int:
     runs = []
     for seed in range(args.seed, args.seed + args.matches):
         figures = bench_match(args.blue, args.yellow, seed, args.duration,
-                              pipelined=args.pipelined)
+                              pipelined=args.pipelined, processes=args.processes)
         print("\n".join(figures["lines"]))
         runs.append({k: v for k, v in figures.items() if k != "lines"})
     doc: dict = {"runs": runs}

@@ -12,14 +12,17 @@ from framework.options import add_logging_options, port, positive
 
 
 def robots_per_team(text: str) -> int:
-    """``--robots``: a whole number of robots per team, 1 to 16 (the simulator's limit)."""
+    """``--robots``: a whole number of robots per team, 1 to the field's (5 in 2010)."""
+    from framework.world.field import field_by_name
+
+    most = field_by_name().robots_per_team
     try:
         value = int(text)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a whole number of robots") from None
-    if not 1 <= value <= 16:
-        raise argparse.ArgumentTypeError(f"{value} robots per team: give 1 to 16 (the field "
-                                         f"of 2010 has 5)")
+    if not 1 <= value <= most:
+        raise argparse.ArgumentTypeError(f"{value} robots per team: give 1 to {most} (the "
+                                         f"robots of a team on the 2010 field)")
     return value
 
 
@@ -130,7 +133,7 @@ def run_match(args: argparse.Namespace) -> int:
                              budget_s=args.budget, pipelined=args.pipelined,
                              record_clients=args.record_clients,
                              sim=SimConfig(controller=args.controller),
-                             robots_per_team=args.robots)
+                             robots_per_team=args.robots, processes=args.processes)
     except ValueError as error:
         print(f"kickoff match: {error}", file=sys.stderr)
         return 2

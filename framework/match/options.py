@@ -22,6 +22,10 @@ def add_match_options(parser: argparse.ArgumentParser, duration_s: float) -> Non
     parser.add_argument("--duration", type=positive, default=duration_s, metavar="S",
                         help=f"playing time in simulated seconds, two halves "
                              f"(default {duration_s:g})")
+    parser.add_argument("--processes", choices=("team", "robot"), default="team",
+                        help="lockstep: a team's robots served by one client process (default; "
+                             "the same match, less CPU) or one process per robot, as on a "
+                             "field (real-time matches always use one per robot)")
     parser.add_argument("--no-pipeline", dest="pipelined", action="store_false",
                         help="lockstep: do not simulate the next frame while the clients "
                              "decide (slower on two cores; the robots act one frame, 16.7 ms, "

@@ -25,7 +25,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -49,6 +49,20 @@ def kickoff_client_command(team: str, color: Team, number: int, port: int,
     return [sys.executable, "-m", "framework.cli", "client", "--team", team, "--color",
             color.value, "--number", str(number), "--server", f"127.0.0.1:{port}",
             "--seed", str(seed), "--log-level", "WARNING"]
+
+
+def kickoff_team_command(team: str, color: Team, numbers: Sequence[int], port: int,
+                         seeds: Sequence[int]) -> list[str]:
+    """A whole team's robots in one ``kickoff client`` process (``--number 1,2,...``), each
+    with the seed :func:`kickoff_client_command` would give its own process."""
+    return [sys.executable, "-m", "framework.cli", "client", "--team", team, "--color",
+            color.value, "--number", ",".join(map(str, numbers)), "--seeds",
+            ",".join(map(str, seeds)), "--server", f"127.0.0.1:{port}", "--log-level",
+            "WARNING"]
+
+
+PROCESSES = ("team", "robot")
+"""``MatchConfig.processes``: a team's clients in one process, or one process per robot."""
 
 
 @dataclass(frozen=True)
@@ -81,6 +95,11 @@ class MatchConfig:
         sim: the simulator's settings (its referee's half time is set from ``duration_s``).
         client_command: how to start one robot's client process.
         robots_per_team: robots per team; None takes the field's (5).
+        processes: ``"team"``: in lockstep, each team's robots are served by one ``kickoff
+            client`` process (:mod:`framework.client.group`; the same bytes as one process per
+            robot, with less of the machine spent on processes); ``"robot"``: a process per
+            robot. Real-time matches, a custom ``client_command`` and ``record_clients``
+            always use one process per robot.
     """
 
     blue: str
@@ -95,8 +114,12 @@ class MatchConfig:
     sim: SimConfig = field(default_factory=SimConfig)
     client_command: ClientCommand = kickoff_client_command
     robots_per_team: int | None = None
+    processes: str = "team"
 
     def __post_init__(self) -> None:
+        if self.processes not in PROCESSES:
+            raise ValueError(f"MatchConfig.processes = {self.processes!r}: give one of "
+                             f"{', '.join(PROCESSES)}")
         if not (math.isfinite(self.duration_s) and self.duration_s > 0):
             raise ValueError(f"MatchConfig.duration_s = {self.duration_s!r}: give the playing "
                              f"time in seconds, e.g. 60")
@@ -314,12 +337,34 @@ def play_match(config: MatchConfig, out_dir: str | Path | None = None,
         sim.close()
 
 
+def _team_processes(config: MatchConfig) -> bool:
+    """True if each team's robots share one client process (see ``MatchConfig.processes``)."""
+    return (config.processes == "team" and not config.realtime and not config.record_clients
+            and config.client_command is kickoff_client_command)
+
+
+def _log_of(config: MatchConfig, logs: Path, name: str) -> Path:
+    """The output file of robot ``name``'s (``blue-3``) client process."""
+    return logs / (f"{name.partition('-')[0]}.log" if _team_processes(config) else f"{name}.log")
+
+
 def _start_clients(config: MatchConfig, sim: Simulator, port: int,
                    out: Path | None, logs: Path) -> dict[str, subprocess.Popen]:
-    clients = {}
+    """Start the clients; returns robot (``blue-3``) -> its process (shared by a team's robots
+    when :func:`_team_processes`)."""
+    clients: dict[str, subprocess.Popen] = {}
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     for team_index, (color, team) in enumerate(((Team.BLUE, config.blue),
                                                 (Team.YELLOW, config.yellow))):
+        if _team_processes(config):
+            numbers = range(1, sim.n_per_team + 1)
+            argv = kickoff_team_command(team, color, numbers, port, [
+                _derive_seed(config.seed, team_index * 16 + number) for number in numbers])
+            with open(logs / f"{color.value}.log", "wb") as log:
+                process = subprocess.Popen(argv, stdout=log, stderr=subprocess.STDOUT, env=env)
+            run_as_batch_work(process.pid)
+            clients.update((f"{color.value}-{number}", process) for number in numbers)
+            continue
         for number in range(1, sim.n_per_team + 1):
             name = f"{color.value}-{number}"
             argv = config.client_command(team, color, number, port,
@@ -336,8 +381,9 @@ def _start_clients(config: MatchConfig, sim: Simulator, port: int,
     return clients
 
 
-def _client_output(log: Path) -> tuple[str, dict | None]:
-    """A client's error (its last error lines, or "") and its closing counters, from its log."""
+def _client_output(log: Path, robot: str | None = None) -> tuple[str, dict | None]:
+    """A client's error (its last error lines, or "") and its closing counters, from its log
+    (those of ``robot``, ``blue-3``, when the process served several robots)."""
     from framework.client.cli import STATS_PREFIX
     try:
         text = log.read_text(encoding="utf-8", errors="replace")
@@ -348,9 +394,11 @@ def _client_output(log: Path) -> tuple[str, dict | None]:
     for line in text.splitlines():
         if line.startswith(STATS_PREFIX):
             try:
-                stats = json.loads(line[len(STATS_PREFIX):])
+                found = json.loads(line[len(STATS_PREFIX):])
             except ValueError:
-                pass
+                continue
+            if robot is None or (isinstance(found, dict) and found.get("robot") == robot):
+                stats = found
         elif line.strip():
             lines.append(line.rstrip())
     # Our own message ("kickoff client: ..."), else the last traceback, else the last lines.
@@ -365,10 +413,11 @@ def _client_output(log: Path) -> tuple[str, dict | None]:
     return "\n".join(lines[start:start + 40]), stats
 
 
-def _failure(name: str, code: int | None, logs: Path, out: Path | None) -> dict:
-    error, _ = _client_output(logs / f"{name}.log")
-    return {"exit": code, "error": error,
-            "log": str(logs / f"{name}.log") if out is not None else None}
+def _failure(config: MatchConfig, name: str, code: int | None, logs: Path,
+             out: Path | None) -> dict:
+    log = _log_of(config, logs, name)
+    error, _ = _client_output(log, name)
+    return {"exit": code, "error": error, "log": str(log) if out is not None else None}
 
 
 def _clients_failed(config: MatchConfig, clients: dict[str, subprocess.Popen],
@@ -385,7 +434,7 @@ def _clients_failed(config: MatchConfig, clients: dict[str, subprocess.Popen],
     grace = time.monotonic() + 2.0
     while time.monotonic() < grace and waiting():
         time.sleep(0.05)
-    failures = {name: _failure(name, process.poll(), logs, out)
+    failures = {name: _failure(config, name, process.poll(), logs, out)
                 for name, process in clients.items() if name not in connected}
     exited = {name: f for name, f in failures.items() if f["exit"] is not None}
     missing = sorted(set(failures) - set(exited), key=_robot_order)
@@ -404,8 +453,8 @@ def _clients_failed(config: MatchConfig, clients: dict[str, subprocess.Popen],
                      f"{config.connect_timeout_s:g} s: {', '.join(missing)}")
     failures = exited or failures
     if out is not None:
-        parts.append(f"full output: {logs}/COLOUR-N.log (e.g. "
-                     f"{logs / (sorted(failures, key=_robot_order)[0] + '.log')})")
+        first = sorted(failures, key=_robot_order)[0]
+        parts.append(f"full output: {_log_of(config, logs, first)}")
     return ClientsFailed("\n".join(parts), failures)
 
 
@@ -418,11 +467,13 @@ def _stop_clients(clients: dict[str, subprocess.Popen]) -> tuple[dict[str, int |
                                                                    set[str]]:
     """Stop the clients; returns their exit statuses and which had already exited."""
     exited = set()
+    stopping = set()   # a team's robots may share one process: stop it once
     for name, process in clients.items():
-        if process.poll() is None:
-            process.terminate()
-        else:
+        if process.poll() is not None:
             exited.add(name)
+        elif id(process) not in stopping:
+            process.terminate()
+            stopping.add(id(process))
     codes = {}
     deadline = time.monotonic() + 5.0
     for name, process in clients.items():
@@ -456,12 +507,12 @@ def _finish(config: MatchConfig, sim: Simulator, stats: _Statistics, started: fl
     faults = {}
     play: dict[str, dict[str, dict[str, int]]] = {}
     for name in sorted(codes, key=_robot_order):
-        _, counters = _client_output(logs / f"{name}.log")
+        _, counters = _client_output(_log_of(config, logs, name), name)
         if counters is not None:
             faults[name] = dict(counters.get("faults", {}))
             _add_play(play.setdefault(name.split("-")[0], {"states": {}, "roles": {}}),
                       counters.get("stats", {}))
-    errors = {name: _failure(name, codes[name], logs, out)
+    errors = {name: _failure(config, name, codes[name], logs, out)
               for name in sorted(exited, key=_robot_order)}
     result = MatchResult(config, sim.frame, sim.time_s, time.perf_counter() - started,
                          stats.teams, stats.events, late, codes, out, faults, errors, play)

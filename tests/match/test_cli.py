@@ -23,6 +23,6 @@ def test_robots_sets_how_many_play_a_side(tmp_path):
 
 
 def test_a_number_of_robots_out_of_range_is_refused_with_the_range():
-    for text, says in (("0", "give 1 to 16"), ("17", "give 1 to 16"), ("two", "not a whole")):
+    for text, says in (("0", "give 1 to 5"), ("6", "give 1 to 5"), ("two", "not a whole")):
         run = kickoff("match", "--robots", text)
         assert run.returncode == 2 and says in run.stderr, run.stderr

@@ -99,13 +99,22 @@ def test_the_match_bench_accounts_for_every_process(tmp_path):
         sum(r["realtime_factor"] for r in runs["runs"]) / 2)  # the median of two: their mean
     doc = runs["runs"][0]
     per_frame = doc["cpu_ms_per_frame"]
-    assert set(per_frame) == {"match"} | {f"{c}-{n}" for c in ("blue", "yellow")
-                                          for n in range(1, 6)}
+    assert doc["processes"] == "team"      # the default: a client process per team
+    assert set(per_frame) == {"match", "blue", "yellow"}
     assert per_frame["match"] > 0 and doc["frames_measured"] == 4 * 60 * 4 // 5 - 4 * 60 // 5
     assert math.isclose(doc["total_cpu_ms_per_frame"], sum(per_frame.values()))
     assert math.isclose(doc["realtime_bound"],
                         (1000 / 60) / (doc["total_cpu_ms_per_frame"] / doc["cores"]))
     assert 0 < doc["realtime_factor"] and doc["setup_s"] > 0 and doc["late_answers"] == 0
+    # one process per robot: each is read on its own
+    run = subprocess.run([sys.executable, "-m", "framework.cli", "bench", "match", "--blue",
+                          "baseline", "--yellow", "baseline", "--duration", "2", "--processes",
+                          "robot", "--json", str(out)], capture_output=True, text=True,
+                         timeout=300)
+    assert run.returncode == 0, run.stderr
+    per_robot = json.loads(out.read_text())["runs"][0]["cpu_ms_per_frame"]
+    assert set(per_robot) == {"match"} | {f"{c}-{n}" for c in ("blue", "yellow")
+                                          for n in range(1, 6)}
 
 
 def test_a_match_with_recorded_clients_replays_answer_for_answer(tmp_path):
