@@ -43,6 +43,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -93,6 +94,9 @@ class Limits:
                 "/dev/shm": self.shm_bytes}
 
 
+STALE_SWEEP_S = 10.0
+"""At most this often, a new sandbox's cgroup first removes those of processes that are gone."""
+_last_sweep = -STALE_SWEEP_S
 _live: set[SandboxedProcess] = set()
 _live_lock = threading.Lock()
 _stopping = threading.Event()
@@ -144,6 +148,11 @@ def make_cgroup(limits: Limits, kind: str, strict: bool) -> cgroups.Cgroup | Non
         return None
     if _stopping.is_set():
         raise InfrastructureError("the grader is stopping; nothing more is started")
+    global _last_sweep
+    now = time.monotonic()
+    if now - _last_sweep > STALE_SWEEP_S:   # a killed launcher (a match's SIGKILL) leaves its
+        _last_sweep = now                   # groups behind; any user of sandboxes clears them
+        cgroups.remove_stale()
     try:
         return cgroups.create(limits.memory_bytes, limits.processes)
     except cgroups.CgroupUnavailable as error:

@@ -395,3 +395,16 @@ def test_no_cgroup_rights_is_an_infrastructure_error_never_a_grade(tmp_path, mon
     assert "no cgroup" in summary["infrastructure"]["someone"]
     assert list((tmp_path / "out" / "grades").iterdir()) == []
     assert "empty: no cgroup" in (tmp_path / "out" / "infrastructure-errors.txt").read_text()
+
+
+@needs_bwrap
+def test_a_new_sandbox_removes_the_groups_a_killed_launcher_left(monkeypatch):
+    # A team match's launcher killed with SIGKILL (a league, a match runner) leaves its groups;
+    # whatever starts the next sandbox removes them, not only kickoff grade.
+    stale = cgroups.detect()["pids"].base / f"{cgroups.PREFIX}{_dead_pid()}-1"
+    stale.mkdir()
+    monkeypatch.setattr(sandbox, "_last_sweep", -sandbox.STALE_SWEEP_S)
+    group = sandbox.make_cgroup(Limits(), "bwrap", strict=True)
+    assert group is not None
+    group.remove()
+    assert not stale.exists()
