@@ -11,6 +11,11 @@ from tests.paths import REPOSITORY
 RULE_SINCE = "bdde7c7"
 """The last commit before the rule."""
 MAX_SUBJECT = 72
+KNOWN = {
+    "5bda2376c": "a subject of 73 characters, seen only after nine commits of other engineers "
+                 "were on top of it on main; rewording it would have changed their hashes",
+}
+"""Commits that broke the rule and stay as they are, each with why (the rule holds for the rest)."""
 
 
 def git(*args: str) -> subprocess.CompletedProcess:
@@ -43,6 +48,6 @@ def test_every_commit_since_the_rule_has_a_short_subject_and_a_body():
     bad = {}
     for commit in commits:
         problems = message_problems(git("log", "-1", "--format=%B", commit).stdout)
-        if problems:
+        if problems and commit[:9] not in KNOWN:
             bad[commit[:9]] = problems
     assert bad == {}

@@ -590,13 +590,18 @@ def clean_partials(out: Path) -> None:
 
 
 def _alive(pid: int) -> bool:
+    """True if ``pid`` runs (a zombie, a killed worker not yet reaped, does not)."""
     try:
         os.kill(pid, 0)
     except ProcessLookupError:
         return False
     except PermissionError:
         return True
-    return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return True
+    return stat.rpartition(")")[2].split()[:1] != ["Z"]
 
 
 CHECK_ENTRIES = (
@@ -841,6 +846,8 @@ def run_league(entrants: list[Entrant], out: Path, options: LeagueOptions,
 
     write_atomic(out / "league.json", json.dumps(doc, indent=1))
     league_page.write_all(doc, out)
+    # the workers of a run killed just before this one may have been reaped only now
+    clean_partials(out)
     partial_note = out / "INCOMPLETE"
     if partial_note.exists():
         partial_note.unlink()
