@@ -162,7 +162,7 @@ class Exercise:
     ``wall_budget_s`` is the wall-clock time one submission may take for all the exercise's
     checks, public and hidden together (:class:`framework.grading.runner.WallBudget`): at least
     ten times what the reference takes on a 2-core machine, so that only code that waits
-    (sleeps) reaches it, never a correct one on a loaded machine (docs/grading.md).
+    (sleeps) reaches it, never a correct one on a loaded machine (the course's grading guide).
     """
 
     name: str

@@ -87,6 +87,24 @@ def test_every_page_the_release_cites_is_in_the_release(release):
     assert missing == []
 
 
+CITED_TEST = re.compile(r"(?<![\w/])(tests/[\w./-]*\w)")
+
+
+def test_every_test_file_a_shipped_page_cites_is_in_the_release(release):
+    """A student reading "tests/x.py checks this" finds tests/x.py; the course team's own test
+    suite stays home, so its files may be named only inside course-team regions."""
+    missing = []
+    for page in [release / "README.md", *sorted((release / "docs").rglob("*.md"))]:
+        # an HTML comment is not shown to the reader (a note on what checks a table)
+        text = re.sub(r"<!--.*?-->", lambda m: "\n" * m.group().count("\n"), page.read_text(),
+                      flags=re.DOTALL)
+        for number, line in enumerate(text.splitlines(), 1):
+            for cited in CITED_TEST.findall(line):
+                if not (release / cited).exists():
+                    missing.append(f"{page.relative_to(release)}:{number}: {cited}")
+    assert missing == []
+
+
 def test_course_team_regions_are_cut_from_the_pages():
     page = "a\n<!-- course-team -->\nsecret\n<!-- /course-team -->\nb\n"
     assert student_text(page) == "a\nb\n"
