@@ -100,6 +100,9 @@ class MatchConfig:
             robot, with less of the machine spent on processes); ``"robot"``: a process per
             robot. Real-time matches, a custom ``client_command`` and ``record_clients``
             always use one process per robot.
+        wall_limit_s: lockstep: stop the match when it has taken this long on the wall clock
+            (None: no limit); the result then says so (``stopped_early``). Grading sets it so
+            that a team whose code sleeps holds a job slot no longer than its budget.
     """
 
     blue: str
@@ -115,8 +118,12 @@ class MatchConfig:
     client_command: ClientCommand = kickoff_client_command
     robots_per_team: int | None = None
     processes: str = "team"
+    wall_limit_s: float | None = None
 
     def __post_init__(self) -> None:
+        if self.wall_limit_s is not None and not self.wall_limit_s > 0:
+            raise ValueError(f"MatchConfig.wall_limit_s = {self.wall_limit_s!r}: give seconds "
+                             f"> 0, or None for no limit")
         if self.processes not in PROCESSES:
             raise ValueError(f"MatchConfig.processes = {self.processes!r}: give one of "
                              f"{', '.join(PROCESSES)}")
@@ -165,6 +172,8 @@ class MatchResult:
     play: dict[str, dict[str, dict[str, int]]] = field(default_factory=dict)
     """Team (``blue``) -> ``{"states": game state -> frames, "roles": role symbol -> frames}``,
     summed over its robots' clients: what the team's game layer and role assignment did."""
+    stopped_early: str | None = None
+    """Why the match ended before the referee's full time (``"wall_limit"``), or None."""
 
     @property
     def score(self) -> tuple[int, int]:
@@ -200,6 +209,7 @@ class MatchResult:
             "client_errors": self.client_errors,
             "faults": self.faults,
             "play": self.play,
+            "stopped_early": self.stopped_early,
             "versions": {"kickoff": __version__, "python": platform.python_version(),
                          "numpy": numpy.__version__, "pymunk": pymunk.version},
         }
@@ -501,7 +511,7 @@ def _add_play(team: dict[str, dict[str, int]], stats: object) -> None:
 
 def _finish(config: MatchConfig, sim: Simulator, stats: _Statistics, started: float,
             late: int, stopped: tuple[dict, set[str]], out: Path | None,
-            logs: Path) -> MatchResult:
+            logs: Path, stopped_early: str | None = None) -> MatchResult:
     """The result, from the simulator's statistics and what each client reported at exit."""
     codes, exited = stopped
     faults = {}
@@ -515,7 +525,8 @@ def _finish(config: MatchConfig, sim: Simulator, stats: _Statistics, started: fl
     errors = {name: _failure(config, name, codes[name], logs, out)
               for name in sorted(exited, key=_robot_order)}
     result = MatchResult(config, sim.frame, sim.time_s, time.perf_counter() - started,
-                         stats.teams, stats.events, late, codes, out, faults, errors, play)
+                         stats.teams, stats.events, late, codes, out, faults, errors, play,
+                         stopped_early)
     if out is not None:
         with open(out / "result.json", "w", encoding="utf-8") as handle:
             json.dump(result.to_json(), handle, indent=2)
@@ -543,7 +554,12 @@ def _play_lockstep(config: MatchConfig, sim: Simulator, out: Path | None, logs: 
             frames = round(config.duration_s * FRAME_RATE_HZ)
             report_every = round(10 * FRAME_RATE_HZ)
             frame = 1
+            stopped_early = None
             while frame < frames or _stage_open(sim):
+                if (config.wall_limit_s is not None
+                        and time.perf_counter() - started > config.wall_limit_s):
+                    stopped_early = "wall_limit"
+                    break
                 step = match.step(while_waiting=stats.frame)
                 if observer is not None:
                     observer(sim, core, step)
@@ -560,7 +576,7 @@ def _play_lockstep(config: MatchConfig, sim: Simulator, out: Path | None, logs: 
             late = server.stats.late - late_warm_up
         finally:
             stopped = _stop_clients(clients)
-    return _finish(config, sim, stats, started, late, stopped, out, logs)
+    return _finish(config, sim, stats, started, late, stopped, out, logs, stopped_early)
 
 
 def _stage_open(sim: Simulator) -> bool:

@@ -222,6 +222,21 @@ def test_each_faulty_team_gets_its_label_its_robot_stands_still_and_the_match_go
     assert played >= 4.0                             # its 4 s of playing time, to full time
 
 
+@needs_bwrap
+def test_a_team_that_sleeps_is_stopped_at_the_wall_limit_with_0_points(graded):
+    # 1.9 s of sleep per tick would hold the slot about 460 s for this 4 s match; the match is
+    # stopped at 6 s of wall clock per simulated second (24 s) and the check says why.
+    out, _, _ = graded
+    doc = grade(out, "sleeper")
+    check = doc["checks"][0]
+    assert check["label"] == "timeout" and check["points"] == 0, check
+    assert "The match was stopped after" in check["reason"] and "no sleep" in check["reason"]
+    limit_s = team.WALL_PER_SIMULATED_S * 4.0
+    stopped_after = float(re.search(r"stopped after (\d+) s", check["reason"]).group(1))
+    # the frame under way and the last one served after the stop each wait up to 2 s
+    assert limit_s <= stopped_after + 1 <= limit_s + 3 * team.PLAN.budget_s + 1
+
+
 def test_the_generated_stub_roles_keep_the_role_contract():
     import exercises.roles as stub
     from framework.client.checks import check_role

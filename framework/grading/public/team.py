@@ -126,7 +126,11 @@ def match_against_baseline(color: Team):
         config = MatchConfig(blue, yellow, seed=seed, duration_s=plan.duration_s,
                              robots_per_team=plan.robots_per_team, budget_s=plan.budget_s,
                              connect_timeout_s=plan.connect_timeout_s,
-                             client_command=client_command(team))
+                             client_command=client_command(team),
+                             # the match itself stops at the team's budget too, so that a team
+                             # that sleeps holds the job slot no longer than that
+                             wall_limit_s=max(1.0, min(WALL_PER_SIMULATED_S * plan.duration_s,
+                                                       wall_s)))
         try:
             result = play_match(config, folder)
         except RuntimeError as error:
@@ -166,6 +170,14 @@ def match_against_baseline(color: Team):
                        f"{plan.budget_s:g} s wait of a frame (a slow client, or a busy grading "
                        f"machine); such a robot kept its last command for that frame")
         label = None
+        if result.stopped_early == "wall_limit":
+            # not a result: the match did not reach full time
+            points = 0.0
+            label = "timeout"
+            reason += (f"\nThe match was stopped after {result.wall_s:.0f} s of wall-clock time, "
+                       f"at {result.simulated_s:.0f} s of play: its robots answered too slowly "
+                       f"({result.late_answers} late answer(s)), so it scores 0. A role must "
+                       f"answer each frame within its CPU budget and never wait (no sleep)")
         crashed = {name: code for name, code in result.client_exit_codes.items()
                    # -15/-9: the launcher was stopped at the end of the match (SIGTERM, then
                    # SIGKILL after 5 s); a robot that died during the match exits otherwise
@@ -195,7 +207,7 @@ def match_against_baseline(color: Team):
                 printed = _client_log(folder, color.value, plan.robots_per_team)
                 if printed:
                     reason += "\nWhat your robots printed:\n" + printed
-        return Verdict(ours > theirs, reason, label=label, points=points)
+        return Verdict(ours > theirs and points > 0, reason, label=label, points=points)
     return check
 
 
