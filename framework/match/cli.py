@@ -102,11 +102,11 @@ def summary(result) -> str:
                      .splitlines()[-8:])
     faults = doc.get("faults", {})
     with_faults = {name: counts for name, counts in faults.items() if counts}
-    logs = Path(result.out_dir) / "clients" if result.out_dir is not None else None
+    logs = doc.get("client_logs", {})
     for name, counts in with_faults.items():
         lines.append(f"role faults of {name}: " + ", ".join(
             f"{key} {value}" for key, value in sorted(counts.items()))
-            + (f" (which code, and its error: {logs / (name + '.log')})" if logs else ""))
+            + (f" (which code, and its error: {logs[name]})" if name in logs else ""))
     if faults and not with_faults:
         lines.append(f"no role errors ({len(faults)} clients reported)")
     for team, play in doc.get("play", {}).items():

@@ -174,6 +174,9 @@ class MatchResult:
     summed over its robots' clients: what the team's game layer and role assignment did."""
     stopped_early: str | None = None
     """Why the match ended before the referee's full time (``"wall_limit"``), or None."""
+    client_logs: dict[str, str] = field(default_factory=dict)
+    """Robot -> the file its client's output went to (a team's robots may share one), when the
+    match had an output folder."""
 
     @property
     def score(self) -> tuple[int, int]:
@@ -210,6 +213,7 @@ class MatchResult:
             "faults": self.faults,
             "play": self.play,
             "stopped_early": self.stopped_early,
+            "client_logs": self.client_logs,
             "versions": {"kickoff": __version__, "python": platform.python_version(),
                          "numpy": numpy.__version__, "pymunk": pymunk.version},
         }
@@ -526,7 +530,9 @@ def _finish(config: MatchConfig, sim: Simulator, stats: _Statistics, started: fl
               for name in sorted(exited, key=_robot_order)}
     result = MatchResult(config, sim.frame, sim.time_s, time.perf_counter() - started,
                          stats.teams, stats.events, late, codes, out, faults, errors, play,
-                         stopped_early)
+                         stopped_early,
+                         {name: str(_log_of(config, logs, name)) for name in codes}
+                         if out is not None else {})
     if out is not None:
         with open(out / "result.json", "w", encoding="utf-8") as handle:
             json.dump(result.to_json(), handle, indent=2)

@@ -139,10 +139,22 @@ def test_no_solution_region_and_no_hidden_check_leaks_into_the_release(release):
                 region.append(line.strip())
             else:
                 outside.add(line.strip())
+    # Two consecutive lines of a region, each in the release one after the other, are a leak; a
+    # single line only when it is long enough not to be a common idiom ("if entry is None:" is
+    # in the server's own code too).
+    shipped_pairs = set()
+    for path in files:
+        lines = [line.strip() for line in path.read_text(errors="replace").splitlines()]
+        lines = [line for line in lines if line]
+        shipped_pairs.update(zip(lines, lines[1:]))
     for solution, region in regions:
-        for line in region:
-            if len(line) > 12 and line not in outside and not line.startswith("#"):
+        code = [line for line in region if line and not line.startswith("#")]
+        for line in code:
+            if len(line) > 30 and line not in outside:
                 assert line not in text, f"{solution.name}: solution line leaked: {line}"
+        for pair in zip(code, code[1:]):
+            if all(len(line) > 12 and line not in outside for line in pair):
+                assert pair not in shipped_pairs, f"{solution.name}: solution lines leaked: {pair}"
     for hidden in (REPOSITORY / "instructor" / "hidden").glob("*.py"):
         for line in hidden.read_text().splitlines():
             if line.strip().startswith("def "):

@@ -128,11 +128,19 @@ def test_manual_control_reaches_the_radio_packets(page, loop_thread):
     port = loop_thread.run(gui.start("127.0.0.1", 0))
     task = loop_thread.spawn(server.run(60.0))
     client = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
-        # A client drives blue 3 at 500 mm/s: radio speed code round(0.5 / 0.016) = 31.
+    driving = threading.Event()
+
+    def drive() -> None:
+        # A client drives blue 3 at 500 mm/s: radio speed code round(0.5 / 0.016) = 31. It keeps
+        # sending, as a client does every frame: a silent one's robot gets STOP within 100 ms.
         client.sendto(msg.Init(1, 3, Team.BLUE, "student").encode(),
                       ("127.0.0.1", server.client_port))
-        client.sendto(b"(com (500 0 0 0 0 0))", ("127.0.0.1", server.client_port))
+        while not driving.wait(0.016):
+            client.sendto(b"(com (500 0 0 0 0 0))", ("127.0.0.1", server.client_port))
+
+    driver = threading.Thread(target=drive, daemon=True)
+    driver.start()
+    try:
         fields, _ = _radio_slots(sink, 3, lambda f: f.speed == 31)
         page.goto(f"http://127.0.0.1:{port}/")
         page.wait_for_function("window.kickoff.frames > 2")
@@ -157,6 +165,8 @@ def test_manual_control_reaches_the_radio_packets(page, loop_thread):
         page.click("#manual-toggle")  # off: the client's 500 mm/s comes back
         fields, _ = _radio_slots(sink, 3, lambda f: f.speed == 31)
     finally:
+        driving.set()
+        driver.join(timeout=5)
         task.cancel()
         loop_thread.run(gui.stop())
         loop_thread.call(server.close)

@@ -47,7 +47,8 @@ def test_a_team_whose_roles_do_not_exist_stops_kickoff_match_at_once(tmp_path):
     assert f"{team / 'team.toml'}" in message
     assert '[roles] AT1, AT2, BG, GD, GK, PC, PW1, PW2 = ".roles:Nope"' in message
     assert "has no 'Nope'" in message and "fix:" in message
-    assert str(tmp_path / "out" / "clients" / "blue-1.log") in message
+    # one client process per team (kickoff match's default): the team's log
+    assert str(tmp_path / "out" / "clients" / "blue.log") in message
     assert "did not connect" not in message
 
 
@@ -143,9 +144,11 @@ def test_role_errors_are_counted_per_robot_in_the_result_and_the_summary(tmp_pat
     text = summary(result)
     assert "role faults of blue-2: " in text and "role faults of yellow-2: " in text
     assert "role faults of blue-1" not in text
-    # where to read which role raised what: the robot's own log, which names it
-    log = tmp_path / "out" / "clients" / "blue-2.log"
+    # where to read which role raised what: its client's log (the team's, one process a team)
+    log = tmp_path / "out" / "clients" / "blue.log"
+    assert "role faults of blue-2: role.errors" in text
     assert f"(which code, and its error: {log})" in text
+    assert "robot blue 2" in log.read_text()
     assert "RaisingRole.tick raised ValueError: this role is broken" in log.read_text()
 
 
