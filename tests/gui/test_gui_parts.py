@@ -253,10 +253,20 @@ def test_upload_and_websocket_answer_bad_input_with_a_reason(tmp_path, loop_thre
                     missing = reply.status
                 async with session.ws_connect(f"{base}/ws") as ws:
                     kinds = [json.loads((await ws.receive()).data)["type"] for _ in range(3)]
+
+                    async def answer() -> dict:
+                        # the reply to what we sent (an error); periodic frames and log lines
+                        # may come first
+                        for _ in range(100):
+                            message = json.loads((await ws.receive()).data)
+                            if message["type"] == "error":
+                                return message
+                        raise AssertionError("no error reply among 100 messages")
+
                     await ws.send_str("not json")
-                    not_json = json.loads((await ws.receive()).data)
+                    not_json = await answer()
                     await ws.send_str(json.dumps({"type": "manual", "robots": [["blue", 9]]}))
-                    bad_robot = json.loads((await ws.receive()).data)
+                    bad_robot = await answer()
             leftovers = [p for r in gui.replays.values() for p in (r._temporary, r._source)
                          if p is not None]
         finally:
