@@ -21,6 +21,23 @@ rt_priority = whole_number(1, 99, "a real-time priority")
 """An argparse type: a SCHED_FIFO priority, 1 to 99."""
 
 
+def process_alive(pid: int) -> bool:
+    """True if process ``pid`` runs: it exists and is not a zombie (a killed worker not yet
+    reaped). A process of another user counts as alive."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii", errors="replace") as stat:
+            state = stat.read().rpartition(")")[2].split()[:1]
+    except OSError:
+        return True
+    return state != ["Z"]
+
+
 def set_niceness(value: int, program: str) -> bool:
     """Give this process the niceness ``value``; False (and a message) if not allowed."""
     try:

@@ -43,6 +43,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from framework.grading.storage import write_atomic
+from framework.process import process_alive
 
 REFERENCE = "@reference"
 BASELINE = "@baseline"
@@ -585,31 +586,14 @@ def clean_partials(out: Path) -> None:
         name = entry.name
         if name.startswith(".") and ".partial-" in name:
             pid = name.rsplit(".partial-", 1)[1].split("-", 1)[0]
-            if pid.isdigit() and not _alive(int(pid)):
+            if pid.isdigit() and not process_alive(int(pid)):
                 shutil.rmtree(entry, ignore_errors=True)
 
 
-def _alive(pid: int) -> bool:
-    """True if ``pid`` runs (a zombie, a killed worker not yet reaped, does not)."""
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    try:
-        stat = Path(f"/proc/{pid}/stat").read_text()
-    except OSError:
-        return True
-    return stat.rpartition(")")[2].split()[:1] != ["Z"]
-
-
 CHECK_ENTRIES = (
-    "import os, sys\nfrom framework.grading import seccomp\n"
-    "try:\n    seccomp.install_from_environment()\n"
-    "except seccomp.SeccompUnavailable as error:\n"
-    "    if os.environ.get('KICKOFF_SECCOMP_REQUIRED') == '1':\n"
-    "        print('no seccomp filter:', error, file=sys.stderr)\n        sys.exit(4)\n"
+    "import sys\nfrom framework.grading import seccomp\n"
+    "problem = seccomp.install_for_sandbox()\n"
+    "if problem:\n    print(problem, file=sys.stderr)\n    sys.exit(4)\n"
     "from framework.client.team import resolve_team, TeamError\n"
     "from framework.client.cli import check_team\n"
     "try:\n    problem = check_team(resolve_team(sys.argv[1]))\nexcept TeamError as error:\n"

@@ -30,6 +30,8 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from framework.process import process_alive
+
 CONTROLLERS = ("memory", "pids")
 PREFIX = "kickoff-"
 _counter = itertools.count(1)
@@ -282,16 +284,6 @@ def create(memory_bytes: int, processes: int) -> Cgroup:
     return group
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def remove_stale() -> list[str]:
     """Remove the groups of sandboxes whose grader no longer runs; return their names."""
     removed = []
@@ -305,7 +297,7 @@ def remove_stale() -> list[str]:
             if not (folder.is_dir() and name.startswith(PREFIX)):
                 continue
             owner = name[len(PREFIX):].split("-")[0]
-            if not owner.isdigit() or _alive(int(owner)):
+            if not owner.isdigit() or process_alive(int(owner)):
                 continue
             group = Cgroup({controller: folder}, {controller: hierarchy.version}, 0, 0)
             group.remove(wait_s=1.0)

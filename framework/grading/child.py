@@ -254,13 +254,10 @@ def main() -> int:
     os.dup2(2, 1)  # the student's print() goes to standard error, not into the protocol
     sys.stdout = sys.stderr
     sys.setrecursionlimit(5000)
-    try:
-        seccomp.install_from_environment()
-    except seccomp.SeccompUnavailable as error:
-        if os.environ.get("KICKOFF_SECCOMP_REQUIRED") == "1":
-            print(f"the sandbox's seccomp filter could not be installed: {error}",
-                  file=sys.stderr)
-            return 3
+    problem = seccomp.install_for_sandbox()
+    if problem is not None:
+        print(problem, file=sys.stderr)
+        return 3
     sys.addaudithook(_audit)
     serve(protocol_in, protocol_out)
     return 0

@@ -37,6 +37,7 @@ from framework.grading.checks import Exercise, run_checks
 from framework.grading.runner import StudentSession, WallBudget
 from framework.grading.sandbox import InfrastructureError, Limits
 from framework.grading.storage import write_atomic
+from framework.process import process_alive
 
 STUDENT_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@-]{0,99}$")
 SCRATCH_PREFIX = "kickoff-grade-"
@@ -135,16 +136,6 @@ def grade_one(student: str, submissions: Path, exercise: Exercise, options: Grad
     }
 
 
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
-
-
 def remove_stale_scratch(folder: Path | None = None) -> list[Path]:
     """Remove the scratch folders (``kickoff-grade-<pid>-*``) of grading runs that no longer run
     (killed: SIGKILL leaves them behind) and their sandboxes' cgroups; return the folders."""
@@ -156,7 +147,7 @@ def remove_stale_scratch(folder: Path | None = None) -> list[Path]:
         entries = []
     for entry in entries:
         match = SCRATCH_RE.match(entry.name)
-        if match and entry.is_dir() and not entry.is_symlink() and not _alive(int(match[1])):
+        if match and entry.is_dir() and not entry.is_symlink() and not process_alive(int(match[1])):
             shutil.rmtree(entry, ignore_errors=True)
             removed.append(entry)
     cgroups.remove_stale()

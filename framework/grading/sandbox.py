@@ -55,7 +55,7 @@ INSIDE_ROOT = "/kickoff"
 INSIDE_WORK = "/submission"
 DISK_ENVIRONMENT = "KICKOFF_DISK"
 """The environment variable listing the sandbox's writable tmpfs folders (``:``-separated)."""
-SECCOMP_REQUIRED_ENVIRONMENT = "KICKOFF_SECCOMP_REQUIRED"
+SECCOMP_REQUIRED_ENVIRONMENT = seccomp.REQUIRED_ENVIRONMENT
 
 
 class InfrastructureError(RuntimeError):

@@ -43,6 +43,9 @@ TEAM = "team"
 """Mode of a team client: UDP sockets only (its connection to the match)."""
 MODES = (FUNCTION, TEAM)
 ENVIRONMENT = "KICKOFF_SECCOMP"
+REQUIRED_ENVIRONMENT = "KICKOFF_SECCOMP_REQUIRED"
+"""Set to ``1`` by a strict sandbox: a program inside that cannot install its filter must stop
+before it runs any student code (:func:`install_for_sandbox`)."""
 """The environment variable (set by the trusted grader) that asks for a mode, or ``off``."""
 SIGNAL = signal.SIGSYS
 """The signal of a process the filter killed."""
@@ -191,3 +194,18 @@ def install_from_environment() -> str | None:
         return None
     install(mode)
     return mode
+
+
+def install_for_sandbox() -> str | None:
+    """What every program inside the sandbox does first: :func:`install_from_environment`.
+
+    Returns:
+        None when the filter is installed, or none is required; else the reason the filter is
+        missing, after which the program must stop before it runs student code.
+    """
+    try:
+        install_from_environment()
+    except SeccompUnavailable as error:
+        if os.environ.get(REQUIRED_ENVIRONMENT) == "1":
+            return f"the sandbox's seccomp filter could not be installed: {error}"
+    return None

@@ -13,7 +13,6 @@ sockets and ``ptrace`` kill the client, and the launcher labels that ``rule viol
 
 from __future__ import annotations
 
-import os
 import runpy
 import sys
 
@@ -22,13 +21,10 @@ from framework.grading import seccomp
 
 def main(argv: list[str] | None = None) -> int:
     """``python -m framework.grading.team_client ARGS`` (ARGS as for ``kickoff client``)."""
-    try:
-        seccomp.install_from_environment()
-    except seccomp.SeccompUnavailable as error:
-        if os.environ.get("KICKOFF_SECCOMP_REQUIRED") == "1":
-            print(f"the sandbox's seccomp filter could not be installed: {error}",
-                  file=sys.stderr)
-            return 3
+    problem = seccomp.install_for_sandbox()
+    if problem is not None:
+        print(problem, file=sys.stderr)
+        return 3
     sys.argv = ["kickoff", "client", *(sys.argv[1:] if argv is None else argv)]
     try:
         runpy.run_module("framework.cli", run_name="__main__", alter_sys=True)

@@ -119,11 +119,9 @@ def team_imports(team: SandboxedTeam, timeout_s: float = 60.0) -> str | None:
         InfrastructureError: the sandbox itself could not be started.
     """
     folder = sandbox.submission_folder(team.work, team.kind)
-    code = ("import os, sys\nfrom framework.grading import seccomp\n"
-            "try:\n    seccomp.install_from_environment()\n"
-            "except seccomp.SeccompUnavailable as error:\n"
-            "    if os.environ.get('KICKOFF_SECCOMP_REQUIRED') == '1':\n"
-            "        print('no seccomp filter:', error, file=sys.stderr)\n        sys.exit(4)\n"
+    code = ("import sys\nfrom framework.grading import seccomp\n"
+            "problem = seccomp.install_for_sandbox()\n"
+            "if problem:\n    print(problem, file=sys.stderr)\n    sys.exit(4)\n"
             "from framework.client.team import resolve_team, TeamError\n"
             "try:\n    resolve_team(sys.argv[1])\nexcept TeamError as error:\n"
             "    print(error, file=sys.stderr)\n    sys.exit(3)\n")
