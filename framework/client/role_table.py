@@ -473,6 +473,9 @@ def ranking(distances: Mapping[int, float], fresh: Mapping[int, int],
     return tuple(order)
 
 
+_DISTANCE_ORDER = list(Distance)
+
+
 def kept_distance_class(distance_m: float, config: RoleTableConfig, previous: Distance | None,
                         fresh: Distance, classify: Callable[[float], Distance]) -> Distance:
     """The distance class, with hysteresis: the team's ``fresh`` class, except that
@@ -485,13 +488,13 @@ def kept_distance_class(distance_m: float, config: RoleTableConfig, previous: Di
     """
     if previous is None or previous is fresh:
         return fresh
-    order = list(Distance)
-    index = order.index(previous)
-    if order.index(fresh) > index:
-        probe = distance_m - config.class_margins_m[min(index, len(config.class_margins_m) - 1)]
-    else:
-        probe = distance_m + config.class_margins_m[index - 1]
-    return previous if probe != distance_m and classify(probe) is previous else fresh
+    index = _DISTANCE_ORDER.index(previous)
+    outwards = _DISTANCE_ORDER.index(fresh) > index   # then previous is not the last class
+    margin = config.class_margins_m[index if outwards else index - 1]
+    if margin <= 0.0:
+        return fresh
+    probe = distance_m - margin if outwards else distance_m + margin
+    return previous if classify(probe) is previous else fresh
 
 
 def kept_ball_area(ball_x_m: float, field_length_m: float, config: RoleTableConfig,
