@@ -35,6 +35,8 @@ MAX_DATAGRAM_BYTES = 65535
 INIT_RETRY_S = 0.25
 REINIT_AFTER_S = 0.5
 """No ``see`` for this long (30 frames) after sees came: the session is gone, ``init`` again."""
+REINIT_REPORT_EVERY = 100
+"""A client that sends ``init`` again logs it the first time and then every 100th time."""
 FIRST_SEE_GRACE_S = 3.0
 """How long a session may wait for its first ``see`` before the client sends ``init`` again."""
 MALFORMED_REPORTS = 3
@@ -152,10 +154,15 @@ class ClientConnection:
         if self.connected and self._session_lost(now):
             self.connected = False
             self.counters["reinit"] += 1
-            log.warning("robot %s %d: no see from the server for %.1f s; its session "
-                        "may have ended (a pause, or a server restart): sending init "
-                        "again", self.brain.color.value, self.brain.number,
-                        now - max(self._last_see or 0.0, self._connected_at))
+            # logged the first time and then every REINIT_REPORT_EVERY-th: in lockstep a slow
+            # teammate can hold every frame back longer than REINIT_AFTER_S
+            if self.counters["reinit"] % REINIT_REPORT_EVERY == 1:
+                log.warning("robot %s %d: no see from the server for %.1f s; its session "
+                            "may have ended (a pause, or a server restart): sending init "
+                            "again (%d time(s) so far)", self.brain.color.value,
+                            self.brain.number,
+                            now - max(self._last_see or 0.0, self._connected_at),
+                            self.counters["reinit"])
             self._next_init = now
         if not self.connected and now >= self._next_init:
             self._send(self.init)
@@ -222,13 +229,15 @@ class ClientConnection:
         if isinstance(message, msg.See):
             self._connect()  # a see means the server has our session, even if the
             # init reply was missed; and it waits for our com
-            self._last_see = time.monotonic()
             com, says = self.brain.on_see(message)
             # The says first: the com ends this robot's turn, and the lockstep server relays
             # a frame's says to the teammates once every com is in (docs/protocol.md).
             for say in says:
                 self._send(say)
             self._send(com)
+            # the silence that counts starts when we have answered: a slow tick of our own is
+            # not the server going quiet
+            self._last_see = time.monotonic()
         elif isinstance(message, msg.Hear):
             self.brain.on_hear(message)
         elif isinstance(message, msg.InitReply):
